@@ -1,0 +1,1 @@
+"""cli: the thin click layer over the stages (one module per command group)."""

@@ -1,0 +1,105 @@
+"""The ``asmplan`` command: a lazy click group over one module per command.
+
+Commands are imported only when used (or listed), so ``asmplan --help`` does
+not pay for trimesh, open3d, rerun or pxr. Library errors
+(:class:`asmplan.errors.AsmplanError`) become one ``error:`` line and an exit
+code; anything unexpected becomes one ``internal error:`` line (set
+``ASMPLAN_DEBUG=1`` for the traceback).
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import os
+import sys
+
+import click
+
+from .. import __version__
+
+# command name -> "module:attribute" (relative to asmplan.cli)
+COMMANDS: dict[str, str] = {
+    "info": "info:info",
+    "extract": "extract:extract",
+    "explain": "extract:explain",
+    "tools": "tools:tools",
+    "plan": "plan:plan",
+    "planners": "plan:planners",
+    "dfa": "dfa:dfa",
+    "redesign": "dfa:redesign",
+    "record": "run:record",
+    "run": "run:run",
+}
+
+
+def _load(name: str) -> click.Command | None:
+    target = COMMANDS.get(name)
+    if target is None:
+        return None
+    module_name, attr = target.split(":")
+    try:
+        module = importlib.import_module(f"{__package__}.{module_name}")
+    except ModuleNotFoundError as err:
+        if err.name == f"{__package__}.{module_name}":
+            return None  # command not built yet
+        raise
+    return getattr(module, attr, None)
+
+
+class LazyGroup(click.Group):
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return [n for n in COMMANDS if _load(n) is not None]
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        return _load(cmd_name)
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="asmplan")
+@click.option("-v", "--verbose", count=True, help="More diagnostics on stderr (-vv for debug).")
+def cli(verbose: int) -> None:
+    """Assembly sequence planning from CAD assemblies.
+
+    Reads STEP, USD, glTF/GLB, OBJ, STL, PLY, 3MF, OFF or a folder of part
+    files; works out contacts, blocking, support and tool access from the
+    geometry; selects tools; finds the best feasible assembly sequence; and
+    writes rerun recordings, animated USD and a report.
+
+    Example: asmplan run samples/gear9/gear9.usda -o out/
+    """
+    level = logging.WARNING - 10 * min(verbose, 2)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    from ..errors import AsmplanError
+
+    try:
+        cli.main(args=argv, prog_name="asmplan", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("error: aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as err:
+        err.show()
+        sys.exit(err.exit_code)
+    except click.exceptions.Exit as err:
+        sys.exit(err.exit_code)
+    except AsmplanError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(err.exit_code)
+    except KeyboardInterrupt:
+        click.echo("error: interrupted", err=True)
+        sys.exit(130)
+    except Exception as err:  # never a traceback for a user, unless asked
+        if os.environ.get("ASMPLAN_DEBUG"):
+            raise
+        msg = " ".join(str(err).split())
+        click.echo(f"error: internal error: {type(err).__name__}: {msg}", err=True)
+        sys.exit(70)
+    sys.exit(0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

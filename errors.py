@@ -1,0 +1,51 @@
+"""Small named exceptions; only the CLI turns them into a one-line message and an exit code."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class AsmplanError(Exception):
+    """Base class: ``str(err)`` is the one line the CLI prints after ``error:``."""
+
+    exit_code = 1
+
+
+class InputError(AsmplanError):
+    """A user-supplied file cannot be used: names the file and the problem."""
+
+    exit_code = 2
+
+    def __init__(self, path: str | Path | None, problem: str):
+        self.path = None if path is None else Path(path)
+        self.problem = problem
+        where = f"{self.path}: " if self.path is not None else ""
+        super().__init__(f"{where}{problem}")
+
+
+class ModelError(InputError):
+    """A model or plan JSON file is malformed or inconsistent."""
+
+
+class CatalogueError(InputError):
+    """A tool catalogue or rules file is malformed (names file and line)."""
+
+    def __init__(self, path: str | Path | None, problem: str, line: int | None = None):
+        self.line = line
+        super().__init__(path if line is None else f"{path}:{line}", problem)
+
+
+class PlanningError(AsmplanError):
+    """A planner could not do what was asked (unknown planner, bad parameter, ...)."""
+
+
+class InfeasibleError(PlanningError):
+    """No feasible sequence exists; ``diagnosis`` says why."""
+
+    def __init__(self, message: str, diagnosis: object | None = None):
+        self.diagnosis = diagnosis
+        super().__init__(message)
+
+
+class BackendMissing(AsmplanError):
+    """An optional heavy backend is not installed; the message names the pip package."""

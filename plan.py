@@ -1,0 +1,149 @@
+"""The plan file: a sequence with directions, tools and an explained score.
+
+``schema: "asmplan.plan/1"``, documented in ``docs/plan.md``. Written by the
+planner (``asmplan plan``), read by dfa, viz and the report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import ModelError
+
+SCHEMA = "asmplan.plan/1"
+
+
+@dataclass
+class Step:
+    """One placement: ``part`` goes in along ``direction`` with ``tool`` (or gripper).
+
+    costs : this step's share of each objective term (e.g. ``direction_change: 1``)
+    why : short human-readable lines explaining the step's cost and feasibility
+    """
+
+    part: str
+    direction: str
+    tool: str | None = None
+    time_s: float = 0.0
+    direction_change: bool = False
+    tool_change: bool = False
+    costs: dict[str, float] = field(default_factory=dict)
+    why: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "part": self.part,
+            "direction": self.direction,
+            "tool": self.tool,
+            "time_s": self.time_s,
+            "direction_change": self.direction_change,
+            "tool_change": self.tool_change,
+            "costs": self.costs,
+            "why": self.why,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Step:
+        return cls(
+            part=str(d["part"]),
+            direction=str(d["direction"]),
+            tool=d.get("tool"),
+            time_s=float(d.get("time_s", 0.0)),
+            direction_change=bool(d.get("direction_change", False)),
+            tool_change=bool(d.get("tool_change", False)),
+            costs=dict(d.get("costs") or {}),
+            why=list(d.get("why") or []),
+        )
+
+
+@dataclass
+class Plan:
+    """A planner's answer.
+
+    totals : objective values of the whole sequence (``direction_changes``,
+        ``tool_changes``, ``time_s``, ``fitness`` and the weighted ``cost``...)
+    optimal : True when proven optimal, False when not, None when unknown
+    lower_bound, gap : proven bound on the cost and relative gap, when known
+    history : per iteration ``best`` and ``mean`` fitness (metaheuristics)
+    """
+
+    steps: list[Step]
+    planner: str
+    feasible: bool
+    objective: dict[str, Any] = field(default_factory=dict)
+    totals: dict[str, float] = field(default_factory=dict)
+    optimal: bool | None = None
+    lower_bound: float | None = None
+    gap: float | None = None
+    iterations: int = 0
+    elapsed_s: float = 0.0
+    seed: int | None = None
+    history: dict[str, list[float]] = field(default_factory=dict)
+    message: str = ""
+    model: str | None = None
+    merges: list[list[str]] = field(default_factory=list)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def sequence(self) -> list[str]:
+        return [s.part for s in self.steps]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "schema": SCHEMA,
+            "model": self.model,
+            "planner": self.planner,
+            "seed": self.seed,
+            "objective": self.objective,
+            "feasible": self.feasible,
+            "optimal": self.optimal,
+            "lower_bound": self.lower_bound,
+            "gap": self.gap,
+            "totals": self.totals,
+            "steps": [s.to_dict() for s in self.steps],
+            "iterations": self.iterations,
+            "elapsed_s": self.elapsed_s,
+            "history": self.history,
+            "message": self.message,
+            "merges": self.merges,
+            "extra": self.extra,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any], path: str | Path | None = None) -> Plan:
+        if not isinstance(d, dict) or d.get("schema") != SCHEMA:
+            raise ModelError(path, f"not an asmplan plan (expected schema {SCHEMA!r})")
+        try:
+            return cls(
+                steps=[Step.from_dict(s) for s in d["steps"]],
+                planner=str(d["planner"]),
+                feasible=bool(d["feasible"]),
+                objective=dict(d.get("objective") or {}),
+                totals={k: float(v) for k, v in (d.get("totals") or {}).items()},
+                optimal=d.get("optimal"),
+                lower_bound=d.get("lower_bound"),
+                gap=d.get("gap"),
+                iterations=int(d.get("iterations", 0)),
+                elapsed_s=float(d.get("elapsed_s", 0.0)),
+                seed=d.get("seed"),
+                history={k: [float(x) for x in v] for k, v in (d.get("history") or {}).items()},
+                message=str(d.get("message", "")),
+                model=d.get("model"),
+                merges=[list(g) for g in d.get("merges") or []],
+                extra=dict(d.get("extra") or {}),
+            )
+        except (KeyError, ValueError, TypeError) as err:
+            raise ModelError(path, f"malformed plan: {type(err).__name__}: {err}") from None
+
+    def save(self, path: str | Path) -> None:
+        from .fileio import write_json
+
+        write_json(path, self.to_dict())
+
+    @classmethod
+    def load(cls, path: str | Path) -> Plan:
+        from .fileio import read_json
+
+        return cls.from_dict(read_json(path), path)
