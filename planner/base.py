@@ -1,0 +1,224 @@
+"""Planner registry, budgets and results: the one signature every planner shares.
+
+A planner is a class registered by name (``@register("exact")``) with a
+``defaults`` dict of its parameters (the papers' values where they give them)
+and a ``solve(problem, objective, budget, rng) -> Result`` method. Modules are
+imported lazily by :func:`load_planners`, so a missing optional planner module
+never breaks the others.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..errors import PlanningError
+from ..plan import Plan, Step
+from .objective import Evaluation, Objective
+from .problem import Problem
+
+log = logging.getLogger(__name__)
+
+PLANNER_MODULES: tuple[str, ...] = ("exact", "ga", "sa", "dpso", "aco")
+
+
+@dataclass
+class Budget:
+    """Limits on a planner run; None means no limit of that kind."""
+
+    time_s: float | None = None
+    iterations: int | None = None
+    evaluations: int | None = None
+    max_states: int | None = None
+
+
+@dataclass
+class Result:
+    """A planner's answer: the best sequence, its evaluation and how it was found.
+
+    optimal : True when proven optimal, False when proven not, None when unknown
+    lower_bound, gap : proven lower bound on the cost and (cost - bound) / max(|cost|, 1)
+    history_best, history_mean : per iteration best and mean cost (metaheuristics)
+    initial_best_cost : best cost of the initial population / first iteration
+    """
+
+    sequence: list[int]
+    evaluation: Evaluation
+    planner: str
+    success: bool
+    message: str
+    iterations: int
+    elapsed_s: float
+    seed: int | None
+    history_best: list[float] = field(default_factory=list)
+    history_mean: list[float] = field(default_factory=list)
+    optimal: bool | None = None
+    lower_bound: float | None = None
+    gap: float | None = None
+    params: dict = field(default_factory=dict)
+    initial_best_cost: float | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_plan(self, problem: Problem, objective: Objective) -> Plan:
+        """The plan file's in-memory form (``asmplan.plan/1``)."""
+        ev = self.evaluation
+        steps = []
+        for s in ev.steps:
+            dname = (
+                problem.direction_names[s.direction]
+                if 0 <= s.direction < len(problem.direction_names)
+                else ""
+            )
+            costs = {
+                "cost": s.cost,
+                "direction_change": s.terms["direction_changes"],
+                "tool_change": s.terms["tool_changes"],
+                "resource_change": s.terms["resource_changes"],
+                "time_s": s.terms["time"],
+                "support": s.terms["support"],
+                "infeasible": s.terms["feasibility"],
+            }
+            why = list(s.why)
+            if s.terms["direction_changes"]:
+                why.append("direction change")
+            if s.terms["tool_changes"]:
+                why.append(f"tool change to {s.tool}")
+            present = [r.name for r in problem.aux_present(_mask(ev.sequence, len(steps) + 1))]
+            if present:
+                why.append("auxiliary resources in place: " + ", ".join(present))
+            steps.append(
+                Step(
+                    part=s.name,
+                    direction=dname,
+                    tool=s.tool,
+                    time_s=s.terms["time"],
+                    direction_change=bool(s.terms["direction_changes"]),
+                    tool_change=bool(s.terms["tool_changes"]),
+                    costs=costs,
+                    why=why,
+                )
+            )
+        totals = {k: float(v) for k, v in ev.totals.items() if math.isfinite(v)}
+        extra = dict(self.extra)
+        extra["params"] = {k: v for k, v in self.params.items() if _jsonable(v)}
+        if self.initial_best_cost is not None:
+            extra["initial_best_cost"] = self.initial_best_cost
+        return Plan(
+            steps=steps,
+            planner=self.planner,
+            feasible=ev.feasible,
+            objective=objective.to_dict(),
+            totals=totals,
+            optimal=self.optimal,
+            lower_bound=_finite(self.lower_bound),
+            gap=_finite(self.gap),
+            iterations=self.iterations,
+            elapsed_s=self.elapsed_s,
+            seed=self.seed,
+            history={
+                "best": [float(x) for x in self.history_best],
+                "mean": [float(x) for x in self.history_mean],
+            },
+            message=self.message,
+            model=problem.name or None,
+        )
+
+
+def _mask(seq: list[int], k: int) -> int:
+    m = 0
+    for i in seq[:k]:
+        m |= 1 << i
+    return m
+
+
+def _finite(x: float | None) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def _jsonable(v: Any) -> bool:
+    return isinstance(v, (int, float, str, bool, type(None))) and not (
+        isinstance(v, float) and not math.isfinite(v)
+    )
+
+
+class Planner:
+    """Base class: ``name``, ``defaults`` and ``solve``; ``__init__`` checks the parameters."""
+
+    name: ClassVar[str] = ""
+    defaults: ClassVar[dict[str, Any]] = {}
+    description: ClassVar[str] = ""
+
+    def __init__(self, **params: Any) -> None:
+        bad = [k for k in params if k not in self.defaults]
+        if bad:
+            valid = ", ".join(f"{k}={v!r}" for k, v in self.defaults.items()) or "(none)"
+            raise PlanningError(
+                f"planner {self.name!r} has no parameter(s) {', '.join(bad)}; valid: {valid}"
+            )
+        self.params: dict[str, Any] = {**self.defaults, **params}
+
+    def solve(
+        self, problem: Problem, objective: Objective, budget: Budget, rng: np.random.Generator
+    ) -> Result:
+        raise NotImplementedError
+
+
+PLANNERS: dict[str, type[Planner]] = {}
+
+
+def register(name: str) -> Callable[[type[Planner]], type[Planner]]:
+    """Class decorator adding a planner to :data:`PLANNERS` under ``name``."""
+
+    def deco(cls: type[Planner]) -> type[Planner]:
+        cls.name = name
+        PLANNERS[name] = cls
+        return cls
+
+    return deco
+
+
+def load_planners() -> dict[str, type[Planner]]:
+    """Import every planner module that exists; return the registry."""
+    for mod in PLANNER_MODULES:
+        full = f"{__package__}.{mod}"
+        try:
+            importlib.import_module(full)
+        except ModuleNotFoundError as err:
+            if err.name != full:
+                raise
+    return PLANNERS
+
+
+def get_planner(name: str) -> type[Planner]:
+    """The planner class registered as ``name``; PlanningError listing the valid names."""
+    load_planners()
+    if name not in PLANNERS:
+        raise PlanningError(
+            f"unknown planner {name!r}; valid planners: {', '.join(sorted(PLANNERS))}"
+        )
+    return PLANNERS[name]
+
+
+def solve(
+    problem: Problem,
+    objective: Objective,
+    planner: str = "exact",
+    budget: Budget | None = None,
+    seed: int | None = None,
+    params: Mapping[str, Any] | None = None,
+) -> Result:
+    """Run the planner named ``planner`` on ``problem`` under ``objective``."""
+    cls = get_planner(planner)
+    inst = cls(**dict(params or {}))
+    rng = np.random.default_rng(seed)
+    result = inst.solve(problem, objective, budget or Budget(), rng)
+    result.seed = seed
+    if not result.params:
+        result.params = dict(inst.params)
+    return result

@@ -1,0 +1,425 @@
+"""The planning problem: a feasibility oracle over placed sets, built from a model file.
+
+Placed sets are Python ints used as bitsets (bit ``i`` set = part ``i`` placed),
+so any number of parts works and set tests are single integer operations.
+
+Insertion of part ``i`` along direction ``a`` into the placed set ``S`` is
+feasible when (DESIGN.md, seed 002 section 3.1: assembly is disassembly
+reversed) no part of ``S`` blocks ``i`` translating along the opposite
+direction, ``blocks[opp(a), i, j]`` false for every ``j`` in ``S``, and,
+depending on :class:`ProblemOptions`:
+
+- precedence (seed 000 Table 1): every ``j`` with ``precedence[i, j]`` is in ``S``;
+- the part's allowed directions (``model.part_directions``; seed 000's last row);
+- liaison (seed 001 s. 2.1): ``i`` touches some part of ``S``;
+- stability (seed 001 s. 2.3, seed 002 eq. 9): some part of ``S`` supports ``i``
+  (``support[i, j] >= 1`` or ``stability[i, j] >= 1``);
+- tool access (seed 001 s. 2.4): no part of ``S`` lies in the tool volume needed
+  to fasten ``i`` (any triple ``(i, j, k)`` of ``model.tool_access`` with ``k`` in ``S``);
+- robotic resources (seed 002 s. 2.2): the grasp resource of ``i`` travels with
+  ``i`` and must not be blocked by ``S``; the auxiliary resource of a placed
+  part ``p`` stays until every part in liaison with ``p`` is placed, and
+  meanwhile obstructs the parts it lists in ``Resource.obstructs``.
+
+The first part (``S`` empty) needs none of liaison, stability or blocking; when
+a base part is set only it may go first.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import PlanningError
+from ..model import Model
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ProblemOptions:
+    """Which predicates the feasibility oracle applies (geometry always applies)."""
+
+    require_liaison: bool = False
+    require_stability: bool = False
+    require_tool_access: bool = False
+    use_precedence: bool = True
+    use_resources: bool = True
+    base: str | None = None  # overrides model.base_part; "" means "no base part"
+
+
+@dataclass
+class AuxResource:
+    """An auxiliary resource while it is in the assembly (seed 002 s. 2.2).
+
+    present once ``part`` is placed and until every part of ``release_mask`` is placed.
+    obstructs : per direction index ``a``, bitmask of parts whose insertion along
+        ``a`` it blocks (they would translate along ``opp(a)`` to come out)
+    """
+
+    name: str
+    part: int
+    release_mask: int
+    obstructs: list[int]
+
+
+def bits(mask: int) -> list[int]:
+    """Indices of the set bits of ``mask``, ascending."""
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
+    return out
+
+
+@dataclass
+class Problem:
+    """Feasibility oracle and per-part data the objectives and planners share.
+
+    n parts, D directions; masks are ints over parts. Build with :meth:`from_model`.
+
+    allowed : per part, the direction indices it may be inserted along
+    block_mask : [a][i] mask of parts that block inserting ``i`` along ``a``
+    pred_mask : [i] mask of parts that must precede ``i``
+    liaison_mask : [i] mask of parts in contact with ``i`` (None: no liaison data)
+    support_mask : [i] mask of parts that support ``i`` (None: no data)
+    support_value : (n, n) int, s_ij of seed 002 eq. 9 (support, else stability, else 0)
+    tool_block_mask : [i] mask of parts that obstruct fastening ``i``
+    grasp_block : [a][i] mask of parts that block ``i``'s grasp resource inserted along ``a``
+    grasp_names : [i] names of ``i``'s grasp resources
+    aux : auxiliary resources
+    setup_s : (from, to) -> seconds between consecutive tasks (seed 003), may be empty
+    """
+
+    n: int
+    names: list[str]
+    direction_names: list[str]
+    base: int | None
+    tool_candidates: list[list[str]]
+    task_time_s: np.ndarray
+    opp: list[int] = field(default_factory=list)
+    allowed: list[list[int]] = field(default_factory=list)
+    block_mask: list[list[int]] = field(default_factory=list)
+    pred_mask: list[int] = field(default_factory=list)
+    liaison_mask: list[int] | None = None
+    support_mask: list[int] | None = None
+    support_value: np.ndarray | None = None
+    tool_block_mask: list[int] | None = None
+    grasp_block: list[list[int]] | None = None
+    grasp_names: list[list[str]] = field(default_factory=list)
+    aux: list[AuxResource] = field(default_factory=list)
+    setup_s: dict[tuple[int, int], float] = field(default_factory=dict)
+    options: ProblemOptions = field(default_factory=ProblemOptions)
+    name: str = ""
+
+    # ------------------------------------------------------------------ build
+    @classmethod
+    def from_model(cls, model: Model, options: ProblemOptions | None = None) -> Problem:
+        """Compile ``model`` into bitmask tables under ``options``.
+
+        Raises PlanningError when an option asks for data the model does not hold,
+        or names a base part that does not exist.
+        """
+        opt = options or ProblemOptions()
+        n, D = model.n, len(model.directions)
+        names = model.names
+        dnames = model.direction_names
+        opp = [int(x) for x in model.opposite()]
+
+        def masks_of(rows: np.ndarray) -> list[int]:
+            return [sum(1 << int(j) for j in np.flatnonzero(r)) for r in rows]
+
+        # base part
+        base_name = model.base_part if opt.base is None else (opt.base or None)
+        base = None
+        if base_name is not None:
+            try:
+                base = model.index(base_name)
+            except KeyError as err:
+                raise PlanningError(str(err).strip("'\"")) from None
+
+        # directions each part may take
+        allowed = [list(range(D)) for _ in range(n)]
+        for pname, dl in (model.part_directions or {}).items():
+            try:
+                i = model.index(pname)
+            except KeyError as err:
+                raise PlanningError(
+                    f"part_directions: {str(err).strip(chr(34) + chr(39))}"
+                ) from None
+            try:
+                allowed[i] = sorted({model.direction_index(x) for x in dl})
+            except KeyError as err:
+                raise PlanningError(
+                    f"part_directions[{pname}]: {str(err).strip(chr(34) + chr(39))}"
+                ) from None
+
+        # geometric blocking: inserting i along a is stopped by j when j blocks i along opp(a)
+        if model.blocks is not None:
+            block_mask = [masks_of(model.blocks[opp[a]]) for a in range(D)]
+        else:
+            block_mask = [[0] * n for _ in range(D)]
+
+        pred_mask = [0] * n
+        if opt.use_precedence and model.precedence is not None:
+            pred_mask = masks_of(model.precedence)
+
+        liaison_mask = None
+        if model.liaison is not None:
+            liaison_mask = masks_of(model.liaison)
+        elif opt.require_liaison:
+            raise PlanningError("require_liaison: the model has no liaison matrix")
+
+        sv = None
+        if model.support is not None:
+            sv = np.asarray(model.support, dtype=int)
+        elif model.stability is not None:
+            sv = np.asarray(model.stability, dtype=int)
+        support_mask = None
+        if sv is not None:
+            support_mask = masks_of(sv >= 1)
+        elif opt.require_stability:
+            raise PlanningError(
+                "require_stability: the model has neither a support nor a stability matrix"
+            )
+
+        tool_block = None
+        if opt.require_tool_access:
+            tool_block = [0] * n
+            for t in model.tool_access:
+                tool_block[t.fastener] |= 1 << t.obstructs
+
+        # tools and grippers: tooling's choices, else seed 002's grasp resources
+        grasp_names: list[list[str]] = [[] for _ in range(n)]
+        for r in model.resources:
+            if r.kind == "grasp":
+                grasp_names[r.part].append(r.name)
+        tool_candidates: list[list[str]] = []
+        for i, nm in enumerate(names):
+            choices = (model.tools or {}).get(nm)
+            if choices:
+                tool_candidates.append(list(dict.fromkeys(c.name for c in choices)))
+            else:
+                tool_candidates.append(list(grasp_names[i]))
+
+        task = np.zeros(n, dtype=float)
+        for nm, t in (model.task_times_s or {}).items():
+            task[model.index(nm)] = float(t)
+        for i, nm in enumerate(names):
+            if (model.task_times_s or {}).get(nm) is None and model.tools and model.tools.get(nm):
+                times = [c.time_s for c in model.tools[nm] if c.time_s is not None]
+                if times:
+                    task[i] = float(min(times))
+
+        setup: dict[tuple[int, int], float] = {}
+        for row in model.extra.get("setup_times_s") or []:
+            a_, b_, s_ = row
+            setup[(model.index(a_), model.index(b_))] = float(s_)
+
+        grasp_block = None
+        aux: list[AuxResource] = []
+        if opt.use_resources and model.resources:
+            grasp_block = [[0] * n for _ in range(D)]
+            for r in model.resources:
+                obstr = [0] * D
+                for dname, parts in r.obstructs.items():
+                    d = model.direction_index(dname)
+                    # r obstructs p translating along d: inserting p along opp(d) is stopped
+                    for p in parts:
+                        obstr[opp[d]] |= 1 << int(p)
+                if r.kind == "grasp":
+                    for dname, parts in r.blocked_by.items():
+                        d = model.direction_index(dname)
+                        for p in parts:
+                            grasp_block[opp[d]][r.part] |= 1 << int(p)
+                elif r.kind == "auxiliary":
+                    if model.liaison is not None:
+                        rel = liaison_mask[r.part] & ~(1 << r.part)
+                    else:  # nothing says when it may leave: it stays to the end
+                        rel = ((1 << n) - 1) & ~(1 << r.part)
+                    aux.append(AuxResource(r.name, r.part, rel, obstr))
+                else:
+                    raise PlanningError(
+                        f"resource {r.name!r}: kind {r.kind!r} is not 'grasp' or 'auxiliary'"
+                    )
+
+        return cls(
+            n=n,
+            names=names,
+            direction_names=dnames,
+            base=base,
+            tool_candidates=tool_candidates,
+            task_time_s=task,
+            opp=opp,
+            allowed=allowed,
+            block_mask=block_mask,
+            pred_mask=pred_mask,
+            liaison_mask=liaison_mask,
+            support_mask=support_mask,
+            support_value=sv if sv is not None else np.zeros((n, n), dtype=int),
+            tool_block_mask=tool_block,
+            grasp_block=grasp_block,
+            grasp_names=grasp_names,
+            aux=aux,
+            setup_s=setup,
+            options=opt,
+            name=model.name,
+        )
+
+    # ------------------------------------------------------------ predicates
+    @property
+    def full(self) -> int:
+        return (1 << self.n) - 1
+
+    def aux_present(self, placed: int) -> list[AuxResource]:
+        """Auxiliary resources in the assembly once ``placed`` is placed."""
+        return [r for r in self.aux if placed >> r.part & 1 and (r.release_mask & ~placed)]
+
+    def can_start(self, part: int) -> bool:
+        """Whether ``part`` may be the first part placed."""
+        if self.base is not None:
+            return part == self.base
+        return self.pred_mask[part] == 0
+
+    def _part_ok(self, placed: int, part: int) -> bool:
+        """The direction-independent predicates for adding ``part`` to non-empty ``placed``."""
+        if self.pred_mask[part] & ~placed:
+            return False
+        o = self.options
+        if (
+            o.require_liaison
+            and self.liaison_mask is not None
+            and not (self.liaison_mask[part] & placed)
+        ):
+            return False
+        if (
+            o.require_stability
+            and self.support_mask is not None
+            and not (self.support_mask[part] & placed)
+        ):
+            return False
+        if self.tool_block_mask is not None and self.tool_block_mask[part] & placed:
+            return False
+        return True
+
+    def _dir_ok(self, placed: int, part: int, a: int, aux: list[AuxResource]) -> bool:
+        if self.block_mask[a][part] & placed:
+            return False
+        if self.grasp_block is not None and self.grasp_block[a][part] & placed:
+            return False
+        for r in aux:
+            if r.obstructs[a] >> part & 1:
+                return False
+        return True
+
+    def feasible_directions(self, placed: int, part: int) -> list[int]:
+        """Direction indices along which ``part`` can be inserted into ``placed`` (a bitmask)."""
+        if placed >> part & 1:
+            return []
+        if placed == 0:
+            return list(self.allowed[part]) if self.can_start(part) else []
+        if not self._part_ok(placed, part):
+            return []
+        aux = self.aux_present(placed) if self.aux else []
+        return [a for a in self.allowed[part] if self._dir_ok(placed, part, a, aux)]
+
+    def feasible_moves(self, placed: int) -> list[tuple[int, list[int]]]:
+        """``(part, directions)`` for every unplaced part that can go next."""
+        out = []
+        if placed == 0:
+            for i in range(self.n):
+                if self.can_start(i) and self.allowed[i]:
+                    out.append((i, list(self.allowed[i])))
+            return out
+        aux = self.aux_present(placed) if self.aux else []
+        rest = self.full & ~placed
+        while rest:
+            low = rest & -rest
+            i = low.bit_length() - 1
+            rest ^= low
+            if not self._part_ok(placed, i):
+                continue
+            dirs = [a for a in self.allowed[i] if self._dir_ok(placed, i, a, aux)]
+            if dirs:
+                out.append((i, dirs))
+        return out
+
+    def check_sequence(self, sequence: Sequence[int]) -> list[int]:
+        """The sequence as a list of ints, or PlanningError when it is not a permutation of the parts."""
+        seq = [int(x) for x in sequence]
+        if sorted(seq) != list(range(self.n)):
+            raise PlanningError(
+                f"a sequence must list each of the {self.n} parts once (0-based indices); got {seq}"
+            )
+        return seq
+
+    def first_infeasible(self, sequence: Sequence[int]) -> int | None:
+        """Position of the first step that cannot be done, or None when all can."""
+        placed = 0
+        for k, i in enumerate(self.check_sequence(sequence)):
+            if not self.feasible_directions(placed, i):
+                return k
+            placed |= 1 << i
+        return None
+
+    def is_feasible(self, sequence: Sequence[int]) -> bool:
+        """Whether every step of ``sequence`` (part indices) can be done in order."""
+        return self.first_infeasible(sequence) is None
+
+    # ---------------------------------------------------------- explanation
+    def blockers(self, placed: int, part: int, a: int) -> list[str]:
+        """Names of what stops inserting ``part`` along direction ``a`` into ``placed``."""
+        out = [self.names[j] for j in bits(self.block_mask[a][part] & placed)]
+        if self.grasp_block is not None:
+            out += [
+                f"{self.names[j]} (blocks the gripper)"
+                for j in bits(self.grasp_block[a][part] & placed)
+            ]
+        for r in self.aux_present(placed):
+            if r.obstructs[a] >> part & 1:
+                out.append(f"{r.name} (auxiliary resource of {self.names[r.part]})")
+        return out
+
+    def why_not(self, placed: int, part: int) -> list[str]:
+        """Human-readable reasons why ``part`` cannot be added to ``placed`` (empty when it can)."""
+        nm = self.names
+        if placed >> part & 1:
+            return [f"{nm[part]} is already placed"]
+        if placed == 0:
+            if self.can_start(part):
+                return []
+            if self.base is not None:
+                return [f"the base part {nm[self.base]} goes first"]
+            return ["must follow " + ", ".join(nm[j] for j in bits(self.pred_mask[part]))]
+        out = []
+        missing = self.pred_mask[part] & ~placed
+        if missing:
+            out.append("precedence: needs " + ", ".join(nm[j] for j in bits(missing)) + " first")
+        o = self.options
+        if (
+            o.require_liaison
+            and self.liaison_mask is not None
+            and not (self.liaison_mask[part] & placed)
+        ):
+            out.append("liaison: touches no placed part")
+        if (
+            o.require_stability
+            and self.support_mask is not None
+            and not (self.support_mask[part] & placed)
+        ):
+            out.append("stability: no placed part supports it")
+        if self.tool_block_mask is not None and self.tool_block_mask[part] & placed:
+            out.append(
+                "tool access: "
+                + ", ".join(nm[j] for j in bits(self.tool_block_mask[part] & placed))
+                + " in the tool's way"
+            )
+        for a in self.allowed[part]:
+            b = self.blockers(placed, part, a)
+            if b:
+                out.append(f"along {self.direction_names[a]}: blocked by " + ", ".join(b))
+        return out
