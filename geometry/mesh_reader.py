@@ -1,0 +1,102 @@
+"""Read glTF/GLB, OBJ, STL, PLY, 3MF, OFF and STEP through trimesh (STEP via cascadio).
+
+Every mesh node of the scene is a part, with its node transform applied, named
+after the node (STEP: the product name cascadio carries into the node). STL,
+PLY and OFF carry no names, so their parts are named after the file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .assembly import Part
+from .raw import RawScene
+from .sidecar import UNITS
+
+# suffix -> trimesh file type
+TRIMESH_TYPES = {
+    ".glb": "glb", ".gltf": "gltf", ".obj": "obj", ".stl": "stl", ".ply": "ply",
+    ".3mf": "3mf", ".off": "off", ".step": "step", ".stp": "step",
+}
+UNNAMED = {"stl", "ply", "off"}
+# z-up from glTF's y-up is the loader's job; this is only the declared convention
+DECLARED = {"glb": (1.0, "Y"), "gltf": (1.0, "Y"), "step": (1.0, None)}
+
+
+def read_trimesh(path: Path) -> RawScene:
+    """Raw parts of one mesh file, in the file's units and up axis."""
+    import trimesh
+
+    ftype = TRIMESH_TYPES[path.suffix.lower()]
+    kwargs = {"merge_primitives": True} if ftype in ("glb", "gltf", "step") else {}
+    if ftype == "obj":
+        kwargs = {"skip_materials": False, "group_material": False}
+    try:
+        scene = trimesh.load_scene(str(path), file_type=ftype, process=False, **kwargs)
+    except InputError:
+        raise
+    # trimesh and its format back-ends raise anything from ValueError to struct.error
+    # and KeyError on corrupt or truncated input; all mean the same thing to a user
+    except Exception as err:  # noqa: BLE001
+        raise InputError(path, f"cannot read {ftype.upper()} file ({type(err).__name__}: {_short(err)})") from None
+    mpu, up = DECLARED.get(ftype, (None, None))
+    raw = RawScene(format=ftype, meters_per_unit=mpu, up=up)
+    if ftype == "3mf":
+        raw.meters_per_unit = _units_of(scene)
+    meta = scene.metadata.get("asmplan") if isinstance(scene.metadata, dict) else None
+    if isinstance(meta, dict):
+        raw.name = str(meta.get("name") or "")
+        raw.base_part = meta.get("base_part")
+    order: list[int] = []
+    for node in scene.graph.nodes_geometry:
+        transform, gname = scene.graph[node]
+        geom = scene.geometry.get(gname)
+        if not isinstance(geom, trimesh.Trimesh):
+            continue  # paths, point clouds: not solid parts
+        v = np.asarray(geom.vertices, dtype=np.float64)
+        f = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
+        if not np.allclose(transform, np.eye(4)):
+            v = trimesh.transform_points(v, transform)
+            if np.linalg.det(transform[:3, :3]) < 0:
+                f = f[:, ::-1]
+        name = path.stem if ftype in UNNAMED else str(node)
+        part = Part(name=name, vertices=v, faces=f, source=f"{path}:{node}", material=_material(geom))
+        info = geom.metadata.get("asmplan") if isinstance(geom.metadata, dict) else None
+        if isinstance(info, dict):  # written by asmplan.geometry.write_glb
+            part.name = str(info.get("name") or part.name)
+            part.kind = info.get("kind") or part.kind
+            part.material = info.get("material") or part.material
+            mass = info.get("mass_kg")
+            part.mass_kg = float(mass) if isinstance(mass, int | float) else None
+            part.attributes = dict(info.get("attributes") or {})
+        raw.parts.append(part)
+        order.append(info.get("index", len(order)) if isinstance(info, dict) else len(order))
+    # glTF node order is not kept by trimesh's scene graph; asmplan's writer records it
+    raw.parts = [p for _, p in sorted(zip(order, raw.parts, strict=True), key=lambda t: t[0])]
+    return raw
+
+
+def _material(geom) -> str | None:
+    mat = getattr(getattr(geom, "visual", None), "material", None)
+    name = getattr(mat, "name", None)
+    return str(name) if name else None
+
+
+def _units_of(scene) -> float | None:
+    units = None
+    for g in scene.geometry.values():
+        u = (g.metadata or {}).get("units") if hasattr(g, "metadata") else None
+        units = u or units
+    if units is None and isinstance(scene.metadata, dict):
+        units = scene.metadata.get("units")
+    if isinstance(units, str) and units.lower() in UNITS:
+        return UNITS[units.lower()]
+    return 0.001 if units is None else None  # 3MF's specified default is millimetres
+
+
+def _short(err: Exception) -> str:
+    text = " ".join(str(err).split())
+    return text[:160] if text else "no detail"
