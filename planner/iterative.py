@@ -1,0 +1,401 @@
+"""One loop for every iterative planner (GA, SA, DPSO, ACO): setup, step, history.
+
+pymoo's ``Algorithm`` shape: :meth:`IterativePlanner.solve` calls
+:meth:`~IterativePlanner.setup` once (which returns the initial solutions),
+then :meth:`~IterativePlanner.step` until the budget is spent, recording after
+every step the best cost found so far and the mean cost of the solutions that
+step produced. A subclass overrides only ``setup`` and ``step`` (and, if it
+likes, ``iterations_default``).
+
+Everything is scored by :func:`asmplan.planner.objective.evaluate` (the
+:class:`Scorer` below memoises it), so a planner's cost is the evaluator's
+cost, infeasible sequences included (penalised). Costs are "lower is better";
+the history is recorded in cost, and also in the paper's fitness form.
+
+Shared construction helpers live here too: :func:`construct` builds a feasible
+sequence by depth-first search over placed sets (bitmasks) with a dead-end
+memo, with the order of trial given by a callable: uniformly random (the
+feasible random initial population of seed 000), by a priority sequence (the
+order-preserving repair), or by weights (an ant's choice, seed 003).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..errors import PlanningError
+from .base import Budget, Planner, Result
+from .fastscore import FastCost
+from .objective import Evaluation, Objective, evaluate
+from .problem import Problem
+
+log = logging.getLogger(__name__)
+
+#: a callable giving the order in which to try the feasible next parts:
+#: ``order(placed, sequence_so_far, moves) -> list of part ids``
+OrderFn = Callable[[int, list[int], list[tuple[int, list[int]]]], list[int]]
+
+
+# ---------------------------------------------------------------------------
+# scoring
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Scored:
+    """A sequence with the evaluator's cost (lower is better) and fitness (paper's form)."""
+
+    sequence: tuple[int, ...]
+    cost: float
+    fitness: float
+    feasible: bool
+
+
+class Scorer:
+    """Memoised evaluator cost; counts the distinct sequences it scored.
+
+    Uses :class:`~asmplan.planner.fastscore.FastCost` (the same number as
+    :func:`evaluate`, checked on construction) unless that declines, then
+    ``evaluate`` itself. Only the numbers are kept, so that tens of thousands
+    of sequences of a 200-part problem stay small.
+    """
+
+    def __init__(self, problem: Problem, objective: Objective, fast: bool = True):
+        self.problem = problem
+        self.objective = objective
+        self.cache: dict[tuple[int, ...], Scored] = {}
+        self.evaluations = 0
+        fc = FastCost(problem, objective) if fast else None
+        self.fast = fc if fc is not None and fc.ok else None
+
+    def __call__(self, sequence: Sequence[int]) -> Scored:
+        key = tuple(int(p) for p in sequence)
+        hit = self.cache.get(key)
+        if hit is not None:
+            return hit
+        if self.fast is not None:
+            cost, feasible = self.fast.cost(key)
+        else:
+            ev = evaluate(self.problem, self.objective, list(key))
+            cost, feasible = float(ev.cost), bool(ev.feasible)
+        self.evaluations += 1
+        s = Scored(key, cost, float(self.objective.fitness(cost)), feasible)
+        self.cache[key] = s
+        return s
+
+    def evaluation(self, sequence: Sequence[int]) -> Evaluation:
+        """The full evaluation (directions, tools, steps) of one sequence."""
+        return evaluate(self.problem, self.objective, [int(p) for p in sequence])
+
+
+# ---------------------------------------------------------------------------
+# feasible construction, repair
+# ---------------------------------------------------------------------------
+def construct(problem: Problem, order: OrderFn, max_nodes: int | None = None) -> list[int] | None:
+    """A feasible sequence by depth-first search, trying moves in ``order``'s order.
+
+    Backtracks out of dead ends (a placed set from which no part can be added)
+    and remembers them, so no placed set is expanded twice. Returns None when
+    no feasible sequence exists or ``max_nodes`` expansions did not find one.
+    """
+    n = problem.n
+    full = (1 << n) - 1
+    dead: set[int] = set()
+    seq: list[int] = []
+    placed = 0
+    stack = [iter(order(placed, seq, problem.feasible_moves(placed)))]
+    nodes = 1
+    while stack:
+        nxt = None
+        for p in stack[-1]:
+            if (placed | (1 << p)) not in dead:
+                nxt = p
+                break
+        if nxt is None:
+            dead.add(placed)
+            stack.pop()
+            if seq:
+                placed &= ~(1 << seq.pop())
+            continue
+        seq.append(nxt)
+        placed |= 1 << nxt
+        if placed == full:
+            return seq
+        nodes += 1
+        if max_nodes is not None and nodes > max_nodes:
+            return None
+        stack.append(iter(order(placed, seq, problem.feasible_moves(placed))))
+    return None
+
+
+def random_order(rng: np.random.Generator) -> OrderFn:
+    """Try the feasible next parts in uniformly random order."""
+
+    def order(placed: int, seq: list[int], moves: list[tuple[int, list[int]]]) -> list[int]:
+        parts = [p for p, _ in moves]
+        return [parts[k] for k in rng.permutation(len(parts))]
+
+    return order
+
+
+def priority_order(sequence: Sequence[int]) -> OrderFn:
+    """Try the feasible next parts in the order they appear in ``sequence``."""
+    rank = {int(p): k for k, p in enumerate(sequence)}
+
+    def order(placed: int, seq: list[int], moves: list[tuple[int, list[int]]]) -> list[int]:
+        return sorted((p for p, _ in moves), key=rank.__getitem__)
+
+    return order
+
+
+def random_feasible(problem: Problem, rng: np.random.Generator, max_nodes: int | None = None) -> list[int] | None:
+    """A random feasible sequence: each next part drawn uniformly among the feasible ones."""
+    return construct(problem, random_order(rng), max_nodes)
+
+
+def repair(problem: Problem, sequence: Sequence[int], max_nodes: int | None = None) -> list[int] | None:
+    """The feasible sequence closest in order to ``sequence``.
+
+    Places, at every step, the earliest part of ``sequence`` that can be added
+    now (a feasible sequence comes back unchanged), backtracking only out of
+    dead ends.
+    """
+    return construct(problem, priority_order(sequence), max_nodes)
+
+
+def random_permutation(n: int, rng: np.random.Generator) -> list[int]:
+    return [int(p) for p in rng.permutation(n)]
+
+
+# ---------------------------------------------------------------------------
+# parameters
+# ---------------------------------------------------------------------------
+def coerce_params(name: str, defaults: dict[str, Any], params: dict[str, Any]) -> dict[str, Any]:
+    """Defaults overridden by ``params``, each converted to its default's type.
+
+    The CLI passes ``--param generations=200`` as strings; an unknown name or a
+    value of the wrong kind is a :class:`PlanningError` listing what is valid.
+    """
+    out = dict(defaults)
+    for key, value in (params or {}).items():
+        if key not in defaults:
+            raise PlanningError(
+                f"planner {name!r} has no parameter {key!r}; valid: {', '.join(sorted(defaults))}"
+            )
+        ref = defaults[key]
+        try:
+            if isinstance(ref, bool):
+                if isinstance(value, str):
+                    low = value.strip().lower()
+                    if low not in ("1", "0", "true", "false", "yes", "no", "on", "off"):
+                        raise ValueError(value)
+                    value = low in ("1", "true", "yes", "on")
+                out[key] = bool(value)
+            elif isinstance(ref, int):
+                f = float(value)
+                if f != int(f):
+                    raise ValueError(value)
+                out[key] = int(f)
+            elif isinstance(ref, float):
+                out[key] = float(value)
+            elif ref is None:
+                out[key] = None if value in (None, "none", "None", "") else float(value)
+            else:
+                out[key] = type(ref)(value)
+        except (TypeError, ValueError):
+            raise PlanningError(
+                f"planner {name!r}: parameter {key}={value!r} is not a {type(ref).__name__}"
+            ) from None
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the loop
+# ---------------------------------------------------------------------------
+@dataclass
+class Run:
+    """What one solve carries between steps (the loop's state, not the algorithm's)."""
+
+    problem: Problem
+    objective: Objective
+    budget: Budget
+    rng: np.random.Generator
+    params: dict[str, Any]
+    score: Scorer
+    max_iterations: int
+    started: float = field(default_factory=time.perf_counter)
+    iteration: int = 0
+    best: Scored | None = None
+    initial_best: Scored | None = None
+    history_best: list[float] = field(default_factory=list)
+    history_mean: list[float] = field(default_factory=list)
+    history_best_fitness: list[float] = field(default_factory=list)
+    history_mean_fitness: list[float] = field(default_factory=list)
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def offer(self, scored: Sequence[Scored]) -> None:
+        """Keep the best of ``scored`` if it beats the best so far (ties keep the older)."""
+        for s in scored:
+            if self.best is None or s.cost < self.best.cost:
+                self.best = s
+
+    def done(self) -> bool:
+        b = self.budget
+        if self.iteration >= self.max_iterations:
+            return True
+        if b.time_s is not None and self.elapsed() >= b.time_s:
+            return True
+        return b.evaluations is not None and self.score.evaluations >= b.evaluations
+
+    def record(self, scored: Sequence[Scored]) -> None:
+        self.offer(scored)
+        assert self.best is not None
+        self.history_best.append(self.best.cost)
+        self.history_best_fitness.append(self.best.fitness)
+        if scored:
+            self.history_mean.append(float(np.mean([s.cost for s in scored])))
+            self.history_mean_fitness.append(float(np.mean([s.fitness for s in scored])))
+        else:
+            self.history_mean.append(self.best.cost)
+            self.history_mean_fitness.append(self.best.fitness)
+
+
+class IterativePlanner(Planner):
+    """Base of the metaheuristics: override :meth:`setup` and :meth:`step`.
+
+    ``iterations_param`` names the parameter that fixes the number of
+    iterations (generations for the GA); ``Budget.iterations``, when given,
+    replaces it. ``repair`` (a parameter of every subclass) turns on the
+    order-preserving repair of every candidate; off, the papers' penalty
+    fitness alone steers the search, and only the final answer is repaired
+    (see :meth:`finish`).
+    """
+
+    name: ClassVar[str] = "iterative"
+    defaults: ClassVar[dict[str, Any]] = {}
+    iterations_param: ClassVar[str] = "iterations"
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(**params)
+        self.params = coerce_params(self.name, self.defaults, params)
+
+    def iterations_limit(self, params: dict[str, Any]) -> int:
+        """Number of iterations when the budget does not fix it."""
+        return int(params[self.iterations_param])
+
+    # -- subclass hooks -------------------------------------------------
+    def setup(self, run: Run) -> list[Scored]:
+        """Build and score the initial solutions; return them."""
+        raise NotImplementedError
+
+    def step(self, run: Run) -> list[Scored]:
+        """One iteration; return the solutions it scored (for the mean in the history)."""
+        raise NotImplementedError
+
+    # -- shared helpers ---------------------------------------------------
+    def initial_sequence(self, run: Run) -> list[int]:
+        """A random feasible sequence (a random permutation if none can be built)."""
+        seq = random_feasible(run.problem, run.rng, max_nodes=self._max_nodes(run))
+        return seq if seq is not None else random_permutation(run.problem.n, run.rng)
+
+    def candidate(self, run: Run, sequence: Sequence[int]) -> Scored:
+        """Score a candidate, repairing it first when the ``repair`` parameter is on."""
+        if run.params.get("repair") and not run.problem.is_feasible(list(sequence)):
+            fixed = repair(run.problem, sequence, max_nodes=self._max_nodes(run))
+            if fixed is not None:
+                sequence = fixed
+        return run.score(sequence)
+
+    @staticmethod
+    def _max_nodes(run: Run) -> int:
+        # dead-end search is exponential in the worst case; bound it per call
+        return max(1000, 50 * run.problem.n)
+
+    # -- the loop -----------------------------------------------------------
+    def solve(
+        self,
+        problem: Problem,
+        objective: Objective,
+        budget: Budget | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> Result:
+        budget = budget if budget is not None else Budget()
+        rng = rng if rng is not None else np.random.default_rng()
+        params = dict(self.params)
+        max_it = budget.iterations if budget.iterations is not None else self.iterations_limit(params)
+        run = Run(problem, objective, budget, rng, params, Scorer(problem, objective), max_it)
+        initial = self.setup(run)
+        run.offer(initial)
+        run.initial_best = run.best
+        while not run.done():
+            scored = self.step(run)
+            run.iteration += 1
+            run.record(scored)
+        return self.finish(run)
+
+    def finish(self, run: Run) -> Result:
+        """The best sequence found, made feasible if it is not (documented fallback).
+
+        If the best sequence is infeasible, it is repaired (order-preserving);
+        if repair fails, a feasible sequence is searched for from scratch. The
+        fallback is reported in ``message`` and is used only if the problem
+        has a feasible sequence at all.
+        """
+        assert run.best is not None
+        problem = run.problem
+        best = run.best
+        message = f"{self.name}: {run.iteration} iterations, {run.score.evaluations} evaluations"
+        if not best.feasible:
+            fixed = repair(problem, best.sequence) or construct(problem, random_order(run.rng))
+            if fixed is not None:
+                repaired = run.score(fixed)
+                message += (
+                    f"; best sequence found was infeasible (cost {best.cost:g}), "
+                    f"repaired to a feasible one (cost {repaired.cost:g})"
+                )
+                best = repaired
+            else:
+                message += "; no feasible sequence found (the problem may have none)"
+        ev = run.score.evaluation(best.sequence)
+        init = run.initial_best
+        return Result(
+            sequence=list(best.sequence),
+            evaluation=ev,
+            planner=self.name,
+            success=bool(ev.feasible),
+            message=message,
+            iterations=run.iteration,
+            elapsed_s=run.elapsed(),
+            seed=None,
+            history_best=run.history_best,
+            history_mean=run.history_mean,
+            params=dict(run.params),
+            initial_best_cost=None if init is None else init.cost,
+        )
+
+
+def roulette(weights: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
+    """``k`` indices drawn with probability proportional to ``weights`` (roulette wheel).
+
+    One random number per spin, looked up in the cumulative ranges (seed 000
+    section 2.2.1).
+    """
+    w = np.asarray(weights, dtype=float)
+    if not np.all(np.isfinite(w)) or w.sum() <= 0:
+        w = np.ones_like(w)
+    edges = np.cumsum(w)
+    return np.minimum(np.searchsorted(edges, rng.random(k) * edges[-1], side="right"), len(w) - 1)
+
+
+def positive_fitness(costs: np.ndarray, offset: float) -> np.ndarray:
+    """Seed 000 eq. 1's shape, ``1 / (cost + offset)``, kept positive for any costs."""
+    c = np.asarray(costs, dtype=float)
+    shift = offset - min(0.0, float(c.min())) if math.isfinite(float(c.min())) else offset
+    return 1.0 / (c + shift)
