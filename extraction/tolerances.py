@@ -30,6 +30,20 @@ class Tolerances:
     overlap_ignore_fraction: float = 0.10
     overlap_min_m3: float = 1e-9
     hole_fill_max_edges: int = 64
+    # contact patches, support and stability (extraction-B)
+    contact_opposed_cos: float = 0.9  # two surface samples touch when n_i . n_j <= -this
+    contact_samples: int = 6000  # surface samples per side of a touching pair, at most
+    contact_cluster_cos: float = 0.996  # contact normals closer than ~5 deg are one normal
+    support_cos: float = 0.05  # a contact supports against gravity when n . (-z) > this
+    friction_mu: float = 1.0  # stability grade 1: at rest only thanks to friction of this coefficient
+
+    # blocking (extraction-A)
+    open_part_fallback: str = "shell"  # open part that repair cannot close: "shell" or "convex_hull"
+    merge_rel: float = 1e-6  # repair: vertices closer than this x part diagonal are one (seams)
+    ray_erosion_rel: float = 0.5  # ray bundle offset, x contact tolerance: wider slivers count
+    ray_samples_per_pair: int = 256  # grid rays over a pair's projected overlap (plus face centroids)
+    ray_centroids_per_part: int = 512  # face-centroid rays per part and pair, at most
+    direction_dedup_deg: float = 5.0  # suggested directions closer than this are one
 
     def contact(self, scale_m: float) -> float:
         """The contact tolerance in metres for an assembly of diagonal ``scale_m``."""
