@@ -5,7 +5,17 @@ Public API (brief): :class:`Problem` built with :meth:`Problem.from_model`,
 :class:`Result`, the :data:`PLANNERS` registry.
 """
 
-from .base import PLANNERS, Budget, Planner, Result, get_planner, load_planners, register, solve
+from .base import (
+    PLANNERS,
+    Budget,
+    Planner,
+    Result,
+    get_planner,
+    load_planners,
+    plan_model,
+    register,
+    solve,
+)
 from .objective import FORMS, TERMS, Evaluation, Objective, StepCost, evaluate
 from .problem import Problem, ProblemOptions, bits
 
@@ -25,6 +35,7 @@ __all__ = [
     "evaluate",
     "get_planner",
     "load_planners",
+    "plan_model",
     "register",
     "solve",
 ]

@@ -222,3 +222,21 @@ def solve(
     if not result.params:
         result.params = dict(inst.params)
     return result
+
+
+def plan_model(
+    model: Any,
+    objective: Objective | None = None,
+    planner: str = "exact",
+    budget: Budget | None = None,
+    seed: int | None = None,
+    params: Mapping[str, Any] | None = None,
+    options: Any = None,
+) -> tuple[Result, Plan]:
+    """Model in, plan out: build the problem, solve it, and make the plan file object."""
+    objective = objective or Objective()
+    problem = Problem.from_model(model, options)
+    result = solve(problem, objective, planner, budget, seed, params)
+    plan = result.to_plan(problem, objective)
+    plan.model = model.name or model.source or None
+    return result, plan

@@ -1,0 +1,221 @@
+"""``asmplan plan`` and ``asmplan planners``: best feasible sequence of a model file."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import click
+
+from ..errors import InputError
+from .common import echo_json, json_option, table
+
+
+def _pairs(text: str | None, what: str, number: bool) -> dict[str, Any]:
+    """``a=1,b=2`` (or repeated options) -> dict; values as numbers or JSON where asked."""
+    out: dict[str, Any] = {}
+    if not text:
+        return out
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        if "=" not in item:
+            raise InputError(None, f"{what}: expected key=value, got {item!r}")
+        k, v = (x.strip() for x in item.split("=", 1))
+        if number:
+            try:
+                out[k] = float(v)
+            except ValueError:
+                raise InputError(None, f"{what}: {k}={v!r} is not a number") from None
+        else:
+            try:
+                out[k] = json.loads(v)
+            except json.JSONDecodeError:
+                out[k] = v
+    return out
+
+
+@click.command()
+@click.argument("model", type=click.Path(dir_okay=False))
+@click.option(
+    "--planner", default="exact", show_default=True, help="Planner name (see `asmplan planners`)."
+)
+@click.option(
+    "--objective",
+    "form",
+    default="weighted",
+    show_default=True,
+    help="Objective form: weighted, seed000 (eq. 1), seed002 (eq. 11), time, directions, tools.",
+)
+@click.option(
+    "--weights",
+    default="",
+    help="Term weights, e.g. direction_changes=0.5,tool_changes=0.5 "
+    "(terms: direction_changes tool_changes resource_changes time stability feasibility).",
+)
+@click.option("--param", "params", multiple=True, help="Planner parameter k=v (repeatable).")
+@click.option("--base", default=None, help="Base part that goes first (overrides the model's).")
+@click.option("--budget-s", type=float, default=None, help="Time budget in seconds.")
+@click.option("--max-states", type=int, default=None, help="State budget of the exact planner.")
+@click.option(
+    "--iterations", type=int, default=None, help="Iteration budget of iterative planners."
+)
+@click.option("--seed", type=int, default=None, help="Random seed (iterative planners).")
+@click.option(
+    "--require",
+    multiple=True,
+    type=click.Choice(["liaison", "stability", "tool-access"]),
+    help="Extra predicates every step must satisfy (repeatable).",
+)
+@click.option("--no-precedence", is_flag=True, help="Ignore the model's precedence matrix.")
+@click.option("--no-resources", is_flag=True, help="Ignore seed 002 robotic resources.")
+@click.option(
+    "--tool-change-s", type=float, default=0.0, help="Seconds per tool change (time term)."
+)
+@click.option(
+    "--reorientation-s", type=float, default=0.0, help="Seconds per direction change (time term)."
+)
+@click.option("--count", is_flag=True, help="Also count all feasible sequences exactly.")
+@click.option(
+    "--pareto",
+    is_flag=True,
+    help="Also compute the exact Pareto front (direction vs tool changes).",
+)
+@click.option(
+    "-o", "--output", type=click.Path(dir_okay=False), default=None, help="Plan JSON to write."
+)
+@json_option
+def plan(
+    model: str,
+    planner: str,
+    form: str,
+    weights: str,
+    params: tuple[str, ...],
+    base: str | None,
+    budget_s: float | None,
+    max_states: int | None,
+    iterations: int | None,
+    seed: int | None,
+    require: tuple[str, ...],
+    no_precedence: bool,
+    no_resources: bool,
+    tool_change_s: float,
+    reorientation_s: float,
+    count: bool,
+    pareto: bool,
+    output: str | None,
+    as_json: bool,
+) -> None:
+    """Find the best feasible assembly sequence of MODEL (a model JSON file).
+
+    Writes the plan (sequence, directions, tools, per-step costs, totals, and
+    the proof of optimality or the gap) to -o atomically and prints a table.
+    When no sequence is feasible, says where every order gets stuck and which
+    parts must go in together.
+
+    Example: asmplan plan samples/motor_drive/model.json --objective seed000 -o plan.json
+    """
+    from ..errors import InfeasibleError
+    from ..model import Model
+    from ..planner import Budget, Objective, ProblemOptions, plan_model
+
+    m = Model.load(model)
+    w = _pairs(weights, "--weights", number=True)
+    p: dict[str, Any] = {}
+    for item in params:
+        p.update(_pairs(item, "--param", number=False))
+    options = ProblemOptions(
+        require_liaison="liaison" in require,
+        require_stability="stability" in require,
+        require_tool_access="tool-access" in require,
+        use_precedence=not no_precedence,
+        use_resources=not no_resources,
+        base=base,
+    )
+    objective = Objective(form, w, tool_change_s=tool_change_s, reorientation_s=reorientation_s)
+    budget = Budget(time_s=budget_s, iterations=iterations, max_states=max_states)
+    try:
+        result, pl = plan_model(m, objective, planner, budget, seed, p, options)
+    except InfeasibleError as err:
+        diag = err.diagnosis
+        if diag is not None and hasattr(diag, "lines"):
+            for line in diag.lines()[1:]:
+                click.echo(line, err=True)
+        raise
+    if count or pareto:
+        from ..planner import Problem
+        from ..planner.counting import count_feasible, pareto_front
+
+        prob = Problem.from_model(m, options)
+        if count:
+            pl.extra["feasible_sequences"] = str(count_feasible(prob))
+        if pareto:
+            pl.extra["pareto_front"] = [
+                {
+                    "direction_changes": q.direction_changes,
+                    "tool_changes": q.tool_changes,
+                    "sequence": [prob.names[i] for i in q.sequence],
+                }
+                for q in pareto_front(prob)
+            ]
+    if output:
+        pl.save(output)
+    if as_json:
+        echo_json(pl.to_dict())
+        return
+    rows = []
+    for k, s in enumerate(pl.steps, 1):
+        flags = ("D" if s.direction_change else "") + ("T" if s.tool_change else "")
+        rows.append(
+            [
+                k,
+                s.part,
+                s.direction,
+                s.tool or "-",
+                flags,
+                f"{s.time_s:g}",
+                f"{s.costs.get('cost', 0):g}",
+            ]
+        )
+    click.echo(table(rows, ["#", "part", "dir", "tool/gripper", "change", "time_s", "cost"]))
+    t = pl.totals
+    click.echo(
+        f"direction changes {t.get('direction_changes', 0):g}, tool changes {t.get('tool_changes', 0):g}, "
+        f"time {t.get('time_s', 0):g} s, cost {t.get('cost', 0):g}, fitness {t.get('fitness', float('inf')):g}"
+    )
+    click.echo(f"{pl.planner}: {pl.message} ({result.elapsed_s:.3f} s)")
+    if "feasible_sequences" in pl.extra:
+        click.echo(f"feasible sequences: {pl.extra['feasible_sequences']}")
+    if "pareto_front" in pl.extra:
+        pts = ", ".join(
+            f"({q['direction_changes']}, {q['tool_changes']})" for q in pl.extra["pareto_front"]
+        )
+        click.echo(f"Pareto front (direction changes, tool changes): {pts}")
+    if output:
+        click.echo(f"wrote {output}")
+
+
+@click.command()
+@json_option
+def planners(as_json: bool) -> None:
+    """List the planners, their parameters and the papers' default values.
+
+    Example: asmplan planners
+    """
+    from ..planner import load_planners
+
+    reg = load_planners()
+    if as_json:
+        echo_json(
+            {
+                k: {"description": c.description, "defaults": c.defaults}
+                for k, c in sorted(reg.items())
+            }
+        )
+        return
+    rows = []
+    for name, cls in sorted(reg.items()):
+        ps = ", ".join(f"{k}={v!r}" for k, v in cls.defaults.items())
+        rows.append([name, cls.description or (cls.__doc__ or "").strip().splitlines()[0], ps])
+    click.echo(table(rows, ["planner", "what", "parameters (defaults)"]))
