@@ -1,0 +1,166 @@
+"""The rerun recording, read back with rerun's own reader (rerun.chunk.RrdReader)."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+import pytest
+import viz_boxes as vb
+from asmplan.viz import record
+from asmplan.viz.rerun_log import RecordedPlan
+from asmplan.viz.steps import VizOptions, step_views
+
+
+def read_rrd(path):
+    """entity -> list of (timelines dict, component -> value) rows, from the .rrd file."""
+    from rerun.chunk import RrdReader
+
+    rows = defaultdict(list)
+    for chunk in RrdReader(path).stream():
+        rb = chunk.to_record_batch()
+        cols = {name: rb.column(k) for k, name in enumerate(rb.schema.names)}
+        times = {t: cols[t].cast("int64").to_pylist() for t in chunk.timeline_names}
+        comps = {k: v.to_pylist() for k, v in cols.items() if ":" in k}
+        for r in range(chunk.num_rows):
+            rows[chunk.entity_path].append(({t: times[t][r] for t in times}, {k: v[r] for k, v in comps.items()}))
+    return rows
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec") / "boxes.rrd"
+    result = record(out, vb.assembly(), vb.model(), [vb.plan("ga"), vb.plan("sa", merges=[["block", "bolt"]])])
+    return out, result, read_rrd(out)
+
+
+def test_recording_file_has_every_entity(recorded):
+    out, result, rows = recorded
+    assert out.exists() and result.path == out and result.labels == ["ga", "sa"]
+    assert not list(out.parent.glob(".boxes.rrd.*")), "temporary file left behind"
+    for label in ("ga", "sa"):
+        for part in vb.BOXES:
+            assert f"/{label}/world/parts/{part}" in rows
+        for ent in ("log", "step", "summary", "world/insertion", "world/blockers"):
+            assert f"/{label}/{ent}" in rows, ent
+        assert f"/convergence/{label}/best" in rows and f"/convergence/{label}/mean" in rows
+
+
+def test_step_timeline_has_one_entry_per_step(recorded):
+    _, result, rows = recorded
+    log = rows["/ga/log"]
+    assert sorted(t["step"] for t, _ in log) == [1, 2, 3, 4]
+    steps_seen = {t["step"] for ent, rs in rows.items() if ent.startswith("/ga/") for t, _ in rs if "step" in t}
+    assert steps_seen == {0, 1, 2, 3, 4}  # 0 = everything exploded, then one per step
+    assert result.steps == {"ga": 4, "sa": 4}
+
+
+def test_annotation_text_of_a_known_step(recorded):
+    _, _, rows = recorded
+    by_step = {t["step"]: c for t, c in rows["/ga/log"]}
+    text = by_step[4]["TextLog:text"][0]
+    assert text == "step 4/4: bolt along -z with tool hex_key_5, 6 s; direction change, tool change"
+    assert by_step[2]["TextLog:text"][0] == (
+        "step 2/4: block along -z with gripper parallel_gripper, 2 s; tool change"
+    )
+    doc = {t["step"]: c for t, c in rows["/ga/step"]}[3]["TextDocument:text"][0]
+    assert "`side`" in doc and "**-x** (changed)" in doc
+    # side moving -x is blocked by the block, moving -z by the base (both already placed)
+    assert "  - -x: block" in doc and "  - -z: base" in doc
+
+
+def test_parts_travel_in_along_their_direction_and_stay(recorded):
+    _, _, rows = recorded
+    f = VizOptions().frames_per_step
+    views = step_views(vb.plan(), vb.assembly(), vb.model())
+    for sv in views:
+        tr = [(t, c["Transform3D:translation"][0]) for t, c in rows[f"/ga/world/parts/{sv.part}"]
+              if c.get("Transform3D:translation")]
+        tr.sort(key=lambda x: x[0]["anim"])
+        first_t, first = tr[0]
+        assert first_t == {"step": 0, "anim": 0}
+        np.testing.assert_allclose(first, sv.offset_m, atol=1e-6)
+        # exploded against the insertion direction, clear of the assembly (wider than its box)
+        lo, hi = vb.assembly().bounds
+        assert -float(np.dot(sv.offset_m, sv.vector)) > float(np.abs(sv.vector) @ (hi - lo))
+        np.testing.assert_allclose(np.cross(sv.offset_m, sv.vector), 0.0, atol=1e-12)
+        last_t, last = tr[-1]
+        assert last_t == {"step": sv.index + 1, "anim": (sv.index + 1) * f}
+        np.testing.assert_allclose(last, 0.0, atol=1e-9)
+        travel = [t["anim"] for t, _ in tr[1:]]
+        assert travel == list(range(sv.index * f + 1, (sv.index + 1) * f + 1))
+        # the travel is monotone along the direction
+        along = [float(np.dot(v, sv.vector)) for _, v in tr]
+        assert all(b >= a - 1e-12 for a, b in zip(along, along[1:], strict=False))
+
+
+def test_blocker_lines_and_arrows(recorded):
+    _, _, rows = recorded
+    lines = {t["step"]: c for t, c in rows["/ga/world/blockers"] if c.get("LineStrips3D:labels")}
+    assert sorted(lines) == [2, 3, 4]  # the base (step 1) has nothing placed before it
+    assert sorted(lines[3]["LineStrips3D:labels"]) == ["-x: block", "-z: base"]
+    assert sorted(lines[4]["LineStrips3D:labels"]) == ["-z: base", "-z: block"]
+    arrows = {t["step"]: c for t, c in rows["/ga/world/insertion"]}
+    np.testing.assert_allclose(np.array(arrows[3]["Arrows3D:vectors"][0]) / np.linalg.norm(arrows[3]["Arrows3D:vectors"][0]), [-1, 0, 0])
+
+
+def test_convergence_series_on_iteration_timeline(recorded):
+    _, _, rows = recorded
+    best = sorted((t["iteration"], c["Scalars:scalars"][0]) for t, c in rows["/convergence/sa/best"] if "iteration" in t)
+    assert best == list(enumerate(vb.plan().history["best"]))
+    mean = sorted((t["iteration"], c["Scalars:scalars"][0]) for t, c in rows["/convergence/ga/mean"] if "iteration" in t)
+    assert [v for _, v in mean] == vb.plan().history["mean"]
+
+
+def test_merge_group_shares_one_colour(recorded):
+    _, _, rows = recorded
+
+    def final_colour(label, part):
+        cs = [(t["anim"], c["Mesh3D:albedo_factor"]) for t, c in rows[f"/{label}/world/parts/{part}"]
+              if c.get("Mesh3D:albedo_factor") and "anim" in t]
+        return max(cs)[1]
+
+    assert final_colour("sa", "block") == final_colour("sa", "bolt")
+    assert final_colour("ga", "block") != final_colour("ga", "bolt")
+    # waiting parts are translucent, placed parts opaque
+    assert final_colour("ga", "side")[0] & 0xFF == 255
+
+
+def test_blueprint_is_in_the_file(recorded):
+    from rerun.chunk import RrdReader
+
+    out, _, _ = recorded
+    assert len(RrdReader(out).blueprints()) == 1
+
+
+def test_several_plans_with_their_own_assembly(tmp_path):
+    """Before and after a redesign: the second plan has its own (smaller) assembly."""
+    asm = vb.assembly()
+    after = type(asm)([p for p in asm.parts if p.name != "bolt"], name="boxes_after")
+    plan_after = vb.plan("after")
+    plan_after.steps = plan_after.steps[:3]
+    out = tmp_path / "cmp.rrd"
+    res = record(out, asm, vb.model(), [RecordedPlan(vb.plan(), "before"), RecordedPlan(plan_after, "after", after, None)])
+    rows = read_rrd(out)
+    assert res.steps == {"before": 4, "after": 3}
+    assert "/after/world/parts/bolt" not in rows and "/before/world/parts/bolt" in rows
+
+
+def test_plan_naming_unknown_part_fails_and_writes_nothing(tmp_path):
+    from asmplan.errors import ModelError
+
+    bad = vb.plan()
+    bad.steps[1].part = "nonexistent"
+    out = tmp_path / "bad.rrd"
+    with pytest.raises(ModelError, match="nonexistent"):
+        record(out, vb.assembly(), vb.model(), bad)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unreachable_viewer_never_breaks_the_recording(tmp_path):
+    out = tmp_path / "live.rrd"
+    res = record(out, vb.assembly(), vb.model(), vb.plan(), connect="rerun+http://127.0.0.1:1/proxy",
+                 live_timeout_s=0.2)
+    assert out.exists() and res.steps == {"ga": 4}
+    assert res.live is None and any("no rerun viewer at" in w for w in res.warnings)
+    assert "/ga/log" in read_rrd(out)

@@ -1,0 +1,311 @@
+"""What every view of a plan shows, computed once: per step the part, its travel and its story.
+
+The rerun recording, the animated USD and the report all read :class:`StepView`
+objects, so the three agree on exploded positions, blockers and annotation text.
+
+Exploded position: a part inserted along unit vector ``a`` starts at its
+assembled position shifted by ``-a * L`` and travels along ``+a`` into place.
+``L`` is the width of the assembly's bounding box measured along ``a``, times
+``1 + VizOptions.explode_margin``, so a waiting part never overlaps the
+assembled parts (for axis directions) and waiting parts that share a direction
+keep their assembled arrangement (they are one rigid translation apart).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import ModelError
+from ..model import AXIS_VECTORS, parse_direction
+
+if TYPE_CHECKING:
+    from ..geometry.assembly import Assembly
+    from ..model import Model
+    from ..plan import Plan
+
+COLOR_BY = ("kind", "material")
+
+
+@dataclass(frozen=True)
+class VizOptions:
+    """Knobs shared by the recording and the animated USD.
+
+    explode_margin : exploded travel is the assembly's width along the direction
+        times ``1 + explode_margin``
+    frames_per_step : sub-frames of the travel animation per step (``anim``
+        timeline in rerun, time codes in USD)
+    frames_per_second : playback rate of the USD animation (time codes per second)
+    color_by : "kind" or "material"
+    pending_alpha : opacity (0..255) of parts that wait in their exploded position
+    """
+
+    explode_margin: float = 0.25
+    frames_per_step: int = 12
+    frames_per_second: float = 24.0
+    color_by: str = "kind"
+    pending_alpha: int = 110
+
+    def __post_init__(self) -> None:
+        if self.color_by not in COLOR_BY:
+            raise ValueError(f"unknown color_by {self.color_by!r}; use one of {', '.join(COLOR_BY)}")
+        if self.frames_per_step < 1:
+            raise ValueError("frames_per_step must be at least 1")
+        if self.explode_margin < 0:
+            raise ValueError("explode_margin must be >= 0")
+
+
+@dataclass
+class StepView:
+    """One step of a plan, ready to draw.
+
+    part_index : index of the part in the assembly (or model when there is no assembly)
+    vector : (3,) float, unit insertion direction in the assembly frame
+    offset_m : (3,) float, exploded position minus assembled position (``-vector * L``)
+    centroid_m : (3,) float or None, assembled centroid of the part
+    tool_kind : "tool", "gripper", or None when the plan names no tool
+    blockers : direction name -> names of parts placed before this step that
+        obstruct this part translating along that direction (from
+        ``model.blocks``); why the part cannot go in the other ways
+    merge_group : index into ``plan.merges`` when DFA merges this part, else None
+    """
+
+    index: int
+    part: str
+    part_index: int
+    kind: str
+    material: str | None
+    direction: str
+    vector: np.ndarray
+    offset_m: np.ndarray
+    centroid_m: np.ndarray | None
+    tool: str | None
+    tool_kind: str | None
+    time_s: float
+    direction_change: bool
+    tool_change: bool
+    blockers: dict[str, list[str]] = field(default_factory=dict)
+    why: list[str] = field(default_factory=list)
+    costs: dict[str, float] = field(default_factory=dict)
+    merge_group: int | None = None
+
+    @property
+    def changes(self) -> list[str]:
+        out = []
+        if self.direction_change:
+            out.append("direction change")
+        if self.tool_change:
+            out.append("tool change")
+        return out
+
+    def headline(self, total: int) -> str:
+        """One line for the text log: step, part, direction, tool, time, changes."""
+        tool = f"{self.tool_kind or 'tool'} {self.tool}" if self.tool else "no tool"
+        changes = ", ".join(self.changes) or "no change"
+        return (
+            f"step {self.index + 1}/{total}: {self.part} along {self.direction} "
+            f"with {tool}, {self.time_s:g} s; {changes}"
+        )
+
+    def markdown(self, total: int, merges: list[list[str]] | None = None) -> str:
+        """The step's full annotation (Markdown) for the recording's step document."""
+        lines = [f"## Step {self.index + 1} of {total}: `{self.part}`", ""]
+        lines.append(f"- kind: {self.kind}" + (f", material: {self.material}" if self.material else ""))
+        lines.append(f"- insertion direction: **{self.direction}**" + (" (changed)" if self.direction_change else ""))
+        if self.tool:
+            lines.append(f"- {self.tool_kind or 'tool'}: **{self.tool}**" + (" (changed)" if self.tool_change else ""))
+        else:
+            lines.append("- tool: none named by the plan")
+        lines.append(f"- step time: {self.time_s:g} s")
+        if self.costs:
+            lines.append("- costs: " + ", ".join(f"{k} {v:g}" for k, v in sorted(self.costs.items())))
+        if self.blockers:
+            lines.append("- blocked by placed parts when moving along:")
+            for d, names in self.blockers.items():
+                lines.append(f"  - {d}: {', '.join(names)}")
+        else:
+            lines.append("- no placed part blocks it in any direction")
+        if self.merge_group is not None and merges:
+            group = merges[self.merge_group]
+            lines.append(f"- DFA: may merge with {', '.join(n for n in group if n != self.part)}")
+        if self.why:
+            lines += ["", "Why:"] + [f"- {w}" for w in self.why]
+        return "\n".join(lines) + "\n"
+
+
+def direction_vector(name: str, model: Model | None) -> np.ndarray:
+    """(3,) unit vector of a direction named in a plan (model's own directions first)."""
+    if model is not None:
+        for d in model.directions:
+            if d.name == name:
+                v = np.asarray(d.vector, dtype=float)
+                return v / np.linalg.norm(v)
+    try:
+        return np.asarray(AXIS_VECTORS[parse_direction(name)], dtype=float)
+    except ValueError:
+        raise ModelError(None, f"plan uses direction {name!r}, which is neither an axis nor a model direction") from None
+
+
+def _centroids(assembly: Assembly | None, model: Model | None, names: list[str]) -> list[np.ndarray | None]:
+    out: list[np.ndarray | None] = []
+    info = {p.name: p for p in model.parts} if model is not None else {}
+    parts = {p.name: p for p in assembly.parts} if assembly is not None else {}
+    for name in names:
+        c = info[name].centroid_m if name in info else None
+        if c is not None:
+            out.append(np.asarray(c, dtype=float))
+        elif name in parts and len(parts[name].vertices):
+            lo, hi = parts[name].bounds
+            out.append((lo + hi) / 2.0)
+        elif name in info and info[name].bounds_m is not None:
+            lo, hi = np.asarray(info[name].bounds_m, dtype=float)
+            out.append((lo + hi) / 2.0)
+        else:
+            out.append(None)
+    return out
+
+
+def _bounds(assembly: Assembly | None, model: Model | None) -> np.ndarray | None:
+    if assembly is not None and assembly.parts:
+        return assembly.bounds
+    if model is not None:
+        b = [np.asarray(p.bounds_m, dtype=float) for p in model.parts if p.bounds_m is not None]
+        if b:
+            arr = np.array(b)
+            return np.array([arr[:, 0].min(axis=0), arr[:, 1].max(axis=0)])
+    return None
+
+
+def step_views(
+    plan: Plan,
+    assembly: Assembly | None = None,
+    model: Model | None = None,
+    options: VizOptions | None = None,
+) -> list[StepView]:
+    """The plan's steps with travel, tool kind, blockers and merge group resolved.
+
+    Raises ModelError when the plan names a part that neither the assembly nor
+    the model has.
+    """
+    options = options or VizOptions()
+    if assembly is not None:
+        names = assembly.names
+        kinds = {p.name: (p.kind, p.material) for p in assembly.parts}
+    elif model is not None:
+        names = model.names
+        kinds = {p.name: (p.kind, p.material) for p in model.parts}
+    else:
+        names = plan.sequence
+        kinds = {}
+    if model is not None:
+        kinds.update({p.name: (p.kind, p.material or kinds.get(p.name, (None, None))[1]) for p in model.parts})
+    index = {n: k for k, n in enumerate(names)}
+    missing = [s.part for s in plan.steps if s.part not in index]
+    if missing:
+        where = "assembly" if assembly is not None else "model"
+        raise ModelError(plan.model, f"plan names part(s) the {where} does not have: {', '.join(missing)}")
+
+    bounds = _bounds(assembly, model)
+    size = np.zeros(3) if bounds is None else bounds[1] - bounds[0]
+    seq_names = plan.sequence
+    cents = _centroids(assembly, model, seq_names)
+    group_of = {n: g for g, grp in enumerate(plan.merges) if len(grp) > 1 for n in grp}
+    mindex = {n: k for k, n in enumerate(model.names)} if model is not None else {}
+
+    views: list[StepView] = []
+    placed: list[str] = []
+    for k, step in enumerate(plan.steps):
+        vec = direction_vector(step.direction, model)
+        width = float(np.abs(vec) @ size)
+        travel = width * (1.0 + options.explode_margin) if width > 0 else 1.0
+        kind, material = kinds.get(step.part, ("functional", None))
+        views.append(
+            StepView(
+                index=k,
+                part=step.part,
+                part_index=index[step.part],
+                kind=kind or "functional",
+                material=material,
+                direction=step.direction,
+                vector=vec,
+                offset_m=-vec * travel,
+                centroid_m=cents[k],
+                tool=step.tool,
+                tool_kind=_tool_kind(model, step.part, step.tool),
+                time_s=float(step.time_s),
+                direction_change=step.direction_change,
+                tool_change=step.tool_change,
+                blockers=_blockers(model, mindex, step.part, placed),
+                why=list(step.why),
+                costs=dict(step.costs),
+                merge_group=group_of.get(step.part),
+            )
+        )
+        placed.append(step.part)
+    return views
+
+
+def _tool_kind(model: Model | None, part: str, tool: str | None) -> str | None:
+    if tool is None:
+        return None
+    if model is not None and model.tools and part in model.tools:
+        for choice in model.tools[part]:
+            if choice.name == tool:
+                return choice.kind
+    return "tool"
+
+
+def _blockers(model: Model | None, mindex: dict[str, int], part: str, placed: list[str]) -> dict[str, list[str]]:
+    if model is None or model.blocks is None or part not in mindex:
+        return {}
+    i = mindex[part]
+    idx = [mindex[p] for p in placed if p in mindex]
+    out: dict[str, list[str]] = {}
+    for a, d in enumerate(model.directions):
+        js = [j for j in idx if model.blocks[a, i, j]]
+        if js:
+            out[d.name] = [model.parts[j].name for j in js]
+    return out
+
+
+def ease(t: float) -> float:
+    """Smooth 0 -> 1 travel profile (cosine ease-in-out), t in [0, 1]."""
+    t = min(max(t, 0.0), 1.0)
+    return 0.5 - 0.5 * math.cos(math.pi * t)
+
+
+def plan_labels(plans: list[Plan], labels: list[str] | None = None) -> list[str]:
+    """One unique label per plan (its planner name, numbered when repeated)."""
+    if labels is not None:
+        if len(labels) != len(plans):
+            raise ValueError(f"{len(labels)} labels for {len(plans)} plans")
+        if len(set(labels)) != len(labels):
+            raise ValueError("plan labels must be unique")
+        return list(labels)
+    out: list[str] = []
+    for p in plans:
+        base = p.planner or "plan"
+        name, k = base, 2
+        while name in out:
+            name, k = f"{base}_{k}", k + 1
+        out.append(name)
+    return out
+
+
+def summary_markdown(plan: Plan, label: str) -> str:
+    """The plan's headline numbers as Markdown."""
+    lines = [f"# Plan `{label}` ({plan.planner})", ""]
+    lines.append(f"- feasible: {plan.feasible}; optimal: {plan.optimal}")
+    if plan.gap is not None:
+        lines.append(f"- gap to lower bound: {plan.gap:.3g} (bound {plan.lower_bound})")
+    for k, v in plan.totals.items():
+        lines.append(f"- {k}: {v:g}")
+    lines.append(f"- iterations: {plan.iterations}, elapsed {plan.elapsed_s:.3g} s, seed {plan.seed}")
+    if plan.message:
+        lines.append(f"- {plan.message}")
+    if plan.merges:
+        lines += ["", "## DFA merge groups", ""] + [f"- {', '.join(g)}" for g in plan.merges]
+    return "\n".join(lines) + "\n"
