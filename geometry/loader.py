@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import re
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,10 @@ from .tolerances import DEFAULT_TOLERANCES, GeometryTolerances
 log = logging.getLogger(__name__)
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+STEP_SUFFIXES = (".step", ".stp")
+# a part whose name has one of these words is a fastener unless the file or sidecar says otherwise
+FASTENER_WORDS = frozenset({"bolt", "bolts", "screw", "screws", "nut", "nuts", "washer", "washers",
+                            "rivet", "rivets", "stud", "studs"})
 # rotation +90 degrees about x: a +y-up frame into the +z-up assembly frame, (x, y, z) -> (x, -z, y)
 Z_UP_FROM_Y_UP = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 
@@ -24,7 +29,7 @@ Z_UP_FROM_Y_UP = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
 def supported_suffixes() -> list[str]:
     from .mesh_reader import TRIMESH_TYPES
 
-    return sorted(set(USD_SUFFIXES) | set(TRIMESH_TYPES))
+    return sorted(set(USD_SUFFIXES) | set(STEP_SUFFIXES) | set(TRIMESH_TYPES))
 
 
 def load_assembly(
@@ -53,10 +58,13 @@ def load_assembly(
     sc = read_sidecar(sc_path) if sc_path is not None else None
     findings: list[Finding] = []
     if path.is_dir():
-        parts, name, base, fmt = _read_folder(path, sc, findings), path.name, None, "folder"
+        given: set[str] = set()
+        parts, name, base, fmt = _read_folder(path, sc, findings, given), path.name, None, "folder"
     else:
         raw = read_raw(path)
         parts, name, base, fmt = _to_assembly_frame(raw, sc, findings), raw.name, raw.base_part, raw.format
+        given = raw.kind_given
+    _kinds_from_names([p for p in parts if p.name not in given], findings)
     parts = [p for p in parts if len(p.faces)] if any(len(p.faces) for p in parts) else []
     if not parts:
         raise InputError(path, "empty scene: no triangle meshes")
@@ -86,6 +94,10 @@ def read_raw(path: Path) -> RawScene:
         from .usd_reader import read_usd
 
         return read_usd(path)
+    if suffix in STEP_SUFFIXES:
+        from .step_reader import read_step
+
+        return read_step(path)
     from .mesh_reader import TRIMESH_TYPES, read_trimesh
 
     if suffix in TRIMESH_TYPES:
@@ -125,7 +137,7 @@ def _to_assembly_frame(raw: RawScene, sc: Sidecar | None, findings: list[Finding
     return raw.parts
 
 
-def _read_folder(folder: Path, sc: Sidecar | None, findings: list[Finding]) -> list[Part]:
+def _read_folder(folder: Path, sc: Sidecar | None, findings: list[Finding], kind_given: set[str]) -> list[Part]:
     """One part per readable file in ``folder`` (sorted by name), named after the file stem."""
     known = set(supported_suffixes())
     files = sorted(f for f in folder.iterdir() if f.is_file() and f.suffix.lower() in known and not f.name.startswith("."))
@@ -140,6 +152,8 @@ def _read_folder(folder: Path, sc: Sidecar | None, findings: list[Finding]) -> l
             continue
         offsets = np.cumsum([0] + [len(p.vertices) for p in sub[:-1]])
         first = sub[0]
+        if first.name in raw.kind_given:
+            kind_given.add(f.stem)
         parts.append(Part(
             name=f.stem,
             vertices=np.concatenate([p.vertices for p in sub]),
@@ -226,6 +240,21 @@ def _unique_names(parts: list[Part], findings: list[Finding]) -> None:
         p.name = cand
         seen.add(cand)
         taken.add(cand)
+
+
+def _kinds_from_names(parts: list[Part], findings: list[Finding]) -> None:
+    """Call bolts, screws, nuts, washers, rivets and studs fasteners when nothing says otherwise."""
+    guessed = []
+    for p in parts:
+        words = set(re.split(r"[^a-z]+", p.name.lower()))
+        if words & FASTENER_WORDS:
+            p.kind = "fastener"
+            guessed.append(p.name)
+    if guessed:
+        findings.append(Finding(
+            "kind_from_name", f"taken as fasteners from their names: {', '.join(guessed)} (a sidecar can override)",
+            tuple(guessed),
+        ))
 
 
 def _apply_sidecar(asm: Assembly, sc: Sidecar, findings: list[Finding]) -> None:

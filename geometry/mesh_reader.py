@@ -19,11 +19,11 @@ from .sidecar import UNITS
 # suffix -> trimesh file type
 TRIMESH_TYPES = {
     ".glb": "glb", ".gltf": "gltf", ".obj": "obj", ".stl": "stl", ".ply": "ply",
-    ".3mf": "3mf", ".off": "off", ".step": "step", ".stp": "step",
+    ".3mf": "3mf", ".off": "off",
 }
 UNNAMED = {"stl", "ply", "off"}
 # z-up from glTF's y-up is the loader's job; this is only the declared convention
-DECLARED = {"glb": (1.0, "Y"), "gltf": (1.0, "Y"), "step": (1.0, None)}
+DECLARED = {"glb": (1.0, "Y"), "gltf": (1.0, "Y")}
 
 
 def read_trimesh(path: Path) -> RawScene:
@@ -31,7 +31,7 @@ def read_trimesh(path: Path) -> RawScene:
     import trimesh
 
     ftype = TRIMESH_TYPES[path.suffix.lower()]
-    kwargs = {"merge_primitives": True} if ftype in ("glb", "gltf", "step") else {}
+    kwargs = {"merge_primitives": True} if ftype in ("glb", "gltf") else {}
     if ftype == "obj":
         kwargs = {"skip_materials": False, "group_material": False}
     try:
@@ -72,6 +72,8 @@ def read_trimesh(path: Path) -> RawScene:
             mass = info.get("mass_kg")
             part.mass_kg = float(mass) if isinstance(mass, int | float) else None
             part.attributes = dict(info.get("attributes") or {})
+            if info.get("kind"):
+                raw.kind_given.add(part.name)
         raw.parts.append(part)
         order.append(info.get("index", len(order)) if isinstance(info, dict) else len(order))
     # glTF node order is not kept by trimesh's scene graph; asmplan's writer records it

@@ -27,3 +27,5 @@ class RawScene:
     default_meters_per_unit: float = 1.0
     default_up: str = "Z"
     metadata: dict[str, Any] = field(default_factory=dict)
+    # names of parts whose kind the file states (others may be guessed from their names)
+    kind_given: set[str] = field(default_factory=set)

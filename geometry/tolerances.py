@@ -24,7 +24,7 @@ class GeometryTolerances:
     merge_m: float = 1e-9
     degenerate_area_rel: float = 1e-14
     zero_volume_rel: float = 1e-9
-    overlap_volume_rel: float = 1e-9
+    overlap_volume_rel: float = 1e-6
     overlap_volume_abs_m3: float = 1e-15
 
 

@@ -86,6 +86,8 @@ def read_usd(path: Path) -> RawScene:
             source=f"{path}:{top.GetPath()}",
         )
         raw.parts.append(part)
+        if "kind" in attrs:
+            raw.kind_given.add(part.name)
     return raw
 
 
