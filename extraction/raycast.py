@@ -1,0 +1,238 @@
+"""Primary blocking method: multi-hit ray casting with open3d, one scene per part.
+
+For each pair of parts whose shadows on the plane normal to d overlap, rays
+parallel to d are cast over that overlap (a grid sized from the overlap, plus
+a ray through every non-parallel face centroid of either part, so that a 0.5 mm
+pin between large plates is hit). Each part has its own scene: a multi-hit
+cast over all parts at once returns one hit where two parts' faces coincide,
+which is exactly where they touch.
+
+Along a ray each part's hits become material intervals (entering where the
+face normal opposes d, leaving where it follows d). The pair is then judged
+on the non-overlapping material only (``A = I_i minus I_j``, ``B = I_j minus
+I_i``): j blocks i along d on that ray when some material of B lies more than
+the contact tolerance ahead of some material of A.
+
+Rays that run exactly along a shared face (a shaft in a zero-clearance bore, a
+block sliding on a plate) hit or miss the coincident faces arbitrarily. Every
+sample is therefore a bundle of five rays (the sample and four offset by
+``ray_erosion_rel * contact`` across d), and a sample witnesses blocking only
+when all five do: material narrower than the offset, and rays grazing a face,
+witness nothing (the parts are eroded by the offset). Rays whose hits do not
+pair up (grazing an edge) are dropped for that part.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .blocking import MethodOutput, frame
+from .prepare import PreparedPart
+from .tolerances import Tolerances
+
+# the sample and four rays around it, in units of the erosion offset
+_BUNDLE = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+# grid phase: an irrational fraction keeps samples off the round positions CAD edges sit on
+_PHASE = 0.5 + 0.0618034
+
+
+@dataclass
+class _Scene:
+    scene: object  # open3d.t.geometry.RaycastingScene
+    normals: np.ndarray  # (m, 3) unit face normals
+    centroids: np.ndarray  # (m, 3) face centroids, centred frame
+    vertices: np.ndarray  # (k, 3) centred frame
+    shell: bool
+
+
+def _scenes(parts: list[PreparedPart], center: np.ndarray) -> list[_Scene]:
+    import open3d as o3d
+
+    out = []
+    for p in parts:
+        v = np.asarray(p.mesh.vertices, dtype=np.float64) - center
+        f = np.asarray(p.mesh.faces, dtype=np.int64)
+        sc = o3d.t.geometry.RaycastingScene()
+        sc.add_triangles(
+            o3d.core.Tensor(v.astype(np.float32)), o3d.core.Tensor(f.astype(np.uint32))
+        )
+        out.append(
+            _Scene(
+                sc,
+                np.asarray(p.mesh.face_normals, dtype=np.float64),
+                np.asarray(p.mesh.triangles_center, dtype=np.float64) - center,
+                v,
+                p.approximation == "shell",
+            )
+        )
+    return out
+
+
+@dataclass
+class _Events:
+    """Material boundary events of one part along a batch of rays, sorted by (ray, t)."""
+
+    ray: np.ndarray  # (e,) int
+    t: np.ndarray  # (e,) float
+    delta: np.ndarray  # (e,) int: +1 entering, -1 leaving
+
+
+def _cast(sc: _Scene, rays: np.ndarray, d: np.ndarray, eps_t: float, shell_h: float) -> _Events:
+    """Hits of ``rays`` ((r, 6) float32) on one part, as balanced entry/exit events."""
+    import open3d as o3d
+
+    res = sc.scene.list_intersections(o3d.core.Tensor(rays))
+    splits = res["ray_splits"].numpy().astype(np.int64)
+    t = res["t_hit"].numpy().astype(np.float64)
+    prim = res["primitive_ids"].numpy().astype(np.int64)
+    ray = np.repeat(np.arange(len(rays)), np.diff(splits))
+    if sc.shell:
+        # an open surface is thin material around each hit: always balanced
+        return _sorted(
+            np.concatenate([ray, ray]),
+            np.concatenate([t - shell_h, t + shell_h]),
+            np.concatenate([np.ones(len(t), np.int64), -np.ones(len(t), np.int64)]),
+        )
+    nd = sc.normals[prim] @ d
+    keep = np.abs(nd) > 1e-9
+    ray, t, delta = ray[keep], t[keep], np.where(nd[keep] < 0.0, 1, -1).astype(np.int64)
+    ev = _sorted(ray, t, delta)
+    if len(ev.t) == 0:
+        return ev
+    # two triangles sharing the edge a ray crosses may both report it
+    dup = np.zeros(len(ev.t), dtype=bool)
+    dup[1:] = (
+        (ev.ray[1:] == ev.ray[:-1]) & (ev.delta[1:] == ev.delta[:-1]) & (np.diff(ev.t) < eps_t)
+    )
+    ev = _Events(ev.ray[~dup], ev.t[~dup], ev.delta[~dup])
+    # depth along each ray must never go negative and must return to zero
+    c = np.cumsum(ev.delta)
+    start = np.ones(len(c), dtype=bool)
+    start[1:] = ev.ray[1:] != ev.ray[:-1]
+    gid = np.cumsum(start) - 1
+    base = (c - ev.delta)[start]
+    depth = c - base[gid]
+    bad_ray = np.zeros(len(rays), dtype=bool)
+    np.logical_or.at(bad_ray, ev.ray, depth < 0)
+    last = np.ones(len(c), dtype=bool)
+    last[:-1] = ev.ray[1:] != ev.ray[:-1]
+    bad_ray[ev.ray[last][depth[last] != 0]] = True
+    ok = ~bad_ray[ev.ray]
+    return _Events(ev.ray[ok], ev.t[ok], ev.delta[ok])
+
+
+def _sorted(ray: np.ndarray, t: np.ndarray, delta: np.ndarray) -> _Events:
+    order = np.lexsort((t, ray))
+    return _Events(ray[order], t[order], delta[order])
+
+
+def _verdicts(ei: _Events, ej: _Events, nrays: int, tol_m: float, min_len: float):
+    """Per ray: (j ahead of i, i ahead of j, overlap length), on non-overlapping material."""
+    ray = np.concatenate([ei.ray, ej.ray])
+    t = np.concatenate([ei.t, ej.t])
+    di = np.concatenate([ei.delta, np.zeros(len(ej.delta), np.int64)])
+    dj = np.concatenate([np.zeros(len(ei.delta), np.int64), ej.delta])
+    order = np.lexsort((t, ray))
+    ray, t, di, dj = ray[order], t[order], di[order], dj[order]
+    # every ray's events are balanced per part, so global running sums are per-ray depths
+    in_i = np.cumsum(di) > 0
+    in_j = np.cumsum(dj) > 0
+    seg = ray[1:] == ray[:-1]
+    t0, t1, r = t[:-1], t[1:], ray[:-1]
+    length = t1 - t0
+    si, sj = in_i[:-1], in_j[:-1]
+    a = seg & si & ~sj & (length > min_len)
+    b = seg & sj & ~si & (length > min_len)
+    o = seg & si & sj
+    inf_a = np.full(nrays, np.inf)
+    sup_a = np.full(nrays, -np.inf)
+    inf_b = np.full(nrays, np.inf)
+    sup_b = np.full(nrays, -np.inf)
+    np.minimum.at(inf_a, r[a], t0[a])
+    np.maximum.at(sup_a, r[a], t1[a])
+    np.minimum.at(inf_b, r[b], t0[b])
+    np.maximum.at(sup_b, r[b], t1[b])
+    overlap = np.bincount(r[o], weights=length[o], minlength=nrays)
+    return sup_b > inf_a + tol_m, sup_a > inf_b + tol_m, overlap
+
+
+def _grid(lo: np.ndarray, hi: np.ndarray, target: int) -> tuple[np.ndarray, float]:
+    """Cell-centre samples over the rectangle [lo, hi] ((2,) each) and the cell area."""
+    ext = np.maximum(hi - lo, 0.0)
+    area = float(ext[0] * ext[1])
+    h = np.sqrt(area / max(target, 1)) if area > 0 else float(ext.max())
+    cap = int(4 * np.sqrt(max(target, 1)))
+    nu = int(np.clip(np.ceil(ext[0] / h), 1, cap)) if h > 0 else 1
+    nv = int(np.clip(np.ceil(ext[1] / h), 1, cap)) if h > 0 else 1
+    gu = lo[0] + (np.arange(nu) + _PHASE) / nu * ext[0]
+    gv = lo[1] + (np.arange(nv) + _PHASE) / nv * ext[1]
+    uu, vv = np.meshgrid(gu, gv, indexing="ij")
+    return np.column_stack([uu.ravel(), vv.ravel()]), area / (nu * nv)
+
+
+def raycast_blocking(
+    parts: list[PreparedPart], vectors: np.ndarray, contact_m: float, tol: Tolerances
+) -> MethodOutput:
+    """Blocking along each of ``vectors`` ((K, 3) unit) by ray casting; see module docstring."""
+    n = len(parts)
+    K = len(vectors)
+    ahead = np.zeros((K, n, n), dtype=bool)
+    overlap_m3: dict[tuple[int, int], float] = {}
+    if n == 0:
+        return MethodOutput(ahead, overlap_m3, [])
+    lo = np.min([p.bounds[0] for p in parts], axis=0)
+    hi = np.max([p.bounds[1] for p in parts], axis=0)
+    center = 0.5 * (lo + hi)  # rays and meshes in float32 about the centre keep precision
+    scale = float(np.linalg.norm(hi - lo))
+    scenes = _scenes(parts, center)
+    erosion = tol.ray_erosion_rel * contact_m
+    eps_t = min(1e-6 * scale, 0.05 * contact_m)
+    min_len = 0.1 * contact_m
+    shell_h = max(erosion, 0.5 * contact_m)
+    margin = 0.01 * scale + 10 * contact_m
+    offsets = _BUNDLE * erosion
+    for k, d in enumerate(np.asarray(vectors, dtype=np.float64)):
+        u, v = frame(d)
+        basis = np.column_stack([u, v, d])
+        proj = [sc.vertices @ basis for sc in scenes]
+        plo = np.array([p.min(axis=0) for p in proj])
+        phi = np.array([p.max(axis=0) for p in proj])
+        cen = [sc.centroids @ basis[:, :2] for sc in scenes]
+        nonpar = [np.abs(sc.normals @ d) > tol.parallel_cos for sc in scenes]
+        # broad phase: shadows overlapping by more than the bundle's width in u and v
+        ov_lo = np.maximum(plo[:, None, :2], plo[None, :, :2])
+        ov_hi = np.minimum(phi[:, None, :2], phi[None, :, :2])
+        cand = np.all(ov_hi - ov_lo > 2 * erosion, axis=2)
+        cand = np.triu(cand, 1)
+        for i, j in zip(*np.nonzero(cand), strict=True):
+            rlo, rhi = ov_lo[i, j], ov_hi[i, j]
+            grid, cell = _grid(rlo, rhi, tol.ray_samples_per_pair)
+            samples = [grid]
+            for q in (i, j):
+                c = cen[q]
+                m = nonpar[q] & np.all((c > rlo + erosion) & (c < rhi - erosion), axis=1)
+                idx = np.nonzero(m)[0]
+                if len(idx) > tol.ray_centroids_per_part:
+                    idx = idx[:: int(np.ceil(len(idx) / tol.ray_centroids_per_part))]
+                samples.append(c[idx])
+            s2 = np.vstack(samples)
+            m_s = len(s2)
+            pts = (s2[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+            t0 = min(plo[i, 2], plo[j, 2]) - margin
+            origins = pts[:, :1] * u + pts[:, 1:2] * v + t0 * d
+            rays = np.hstack([origins, np.broadcast_to(d, origins.shape)]).astype(np.float32)
+            ei = _cast(scenes[i], rays, d, eps_t, shell_h)
+            ej = _cast(scenes[j], rays, d, eps_t, shell_h)
+            j_ahead, i_ahead, ov = _verdicts(ei, ej, len(rays), contact_m, min_len)
+            # a sample witnesses only when its whole bundle does (erodes grazing rays away)
+            if j_ahead.reshape(m_s, len(_BUNDLE)).all(axis=1).any():
+                ahead[k, i, j] = True
+            if i_ahead.reshape(m_s, len(_BUNDLE)).all(axis=1).any():
+                ahead[k, j, i] = True
+            vol = float(ov.reshape(m_s, len(_BUNDLE))[: len(grid), 0].sum() * cell)
+            if vol > 0.0:
+                key = (int(i), int(j))
+                overlap_m3[key] = max(overlap_m3.get(key, 0.0), vol)
+    return MethodOutput(ahead, overlap_m3, [])
