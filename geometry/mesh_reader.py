@@ -62,7 +62,8 @@ def read_trimesh(path: Path) -> RawScene:
             v = trimesh.transform_points(v, transform)
             if np.linalg.det(transform[:3, :3]) < 0:
                 f = f[:, ::-1]
-        name = path.stem if ftype in UNNAMED else str(node)
+        # trimesh names an unnamed OBJ object after the file
+        name = path.stem if ftype in UNNAMED or str(node) == path.name else str(node)
         part = Part(name=name, vertices=v, faces=f, source=f"{path}:{node}", material=_material(geom))
         info = geom.metadata.get("asmplan") if isinstance(geom.metadata, dict) else None
         if isinstance(info, dict):  # written by asmplan.geometry.write_glb

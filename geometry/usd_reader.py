@@ -9,6 +9,7 @@ name; other ``asmplan:*`` attributes become part attributes.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -180,5 +181,8 @@ def _bound_material(prim) -> str | None:
 
 
 def _first_line(err: Exception) -> str:
+    """The message of the first USD error, without USD's C++ function and source location."""
     text = " ".join(str(err).split())
-    return text[:200]
+    found = re.findall(r" : '(.+?)'(?= Error in |$)", text)
+    msg = found[0] if found else text
+    return re.sub(r"<[^>]*> ", "", msg)[:200]
