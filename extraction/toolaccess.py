@@ -11,11 +11,11 @@ is the face away from the parts it bears on (axial contacts); failing both,
 the upper end. The tool's size is a default (:class:`ToolDefaults`) until the
 tooling stage supplies the chosen tool (``ExtractOptions.tool_sizes``).
 
-Parts the fastener itself touches are the parts being joined: a bolt's shank
-inside the nut's deep socket is normal and is not an obstruction; a joined
-part that is not a fastener but enters the volume (a counterbore wall that a
-socket does not fit) is reported as a finding, since no order of assembly
-can cure it.
+Parts the fastener itself touches are the parts being joined. One that passes
+through the fastener (a bolt or stud in a nut's deep socket: their contact is
+around the fastener's axis) is not an obstruction; any other joined part that
+enters the volume (a counterbore wall a socket does not fit) is reported as a
+finding, since no order of assembly can cure it.
 """
 
 from __future__ import annotations
@@ -251,6 +251,20 @@ def obstructions(vol: ToolVolume, meshes: Sequence, objects: dict, skip: set[int
     return hits
 
 
+def _threaded_on(contacts: ContactResult, i: int, k: int, axis: np.ndarray) -> bool:
+    """Whether part k passes through fastener i (their contact is around i's axis).
+
+    A stud or shaft a nut is threaded on, or a bolt through a nut, sits inside
+    a deep socket's bore: not an obstruction.
+    """
+    patch = contacts.patch(i, k)
+    if patch is None:
+        return False
+    _, nrm, w = patch.oriented(i)
+    radial = np.abs(nrm @ axis) < 0.3
+    return bool(radial.any() and w[radial].sum() >= 0.5 * max(w.sum(), 1e-30))
+
+
 def compute_tool_access(
     meshes: Sequence,
     names: Sequence[str],
@@ -299,7 +313,7 @@ def compute_tool_access(
         hits = obstructions(vol, meshes, objects, {i})
         for k in hits:
             if k in joined:
-                if kinds[k] != "fastener":
+                if kinds[k] != "fastener" and not _threaded_on(contacts, i, k, vol.direction):
                     findings.append(
                         Finding(
                             "tool_meets_joined_part",
