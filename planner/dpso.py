@@ -93,7 +93,8 @@ class DiscretePSO(IterativePlanner):
         rng = run.rng
         n = run.problem.n
         vmax = int(p["max_velocity"]) or n
-        g_t = (run.iteration + 1) / max(1, run.max_iterations)  # G_t = t/N, t = 1..N
+        # G_t = t/N, t = 1..N; under a time budget, the share of the time spent
+        g_t = max((run.iteration + 1) / max(1, run.max_iterations), run.progress())
         w_p, w_g = (g_t, 1.0 - g_t) if p["improved"] else (1.0, 1.0)
         out: list[Scored] = []
         for k, x in enumerate(self.x):

@@ -86,7 +86,8 @@ class FastCost:
 
     def _self_check(self, rng: np.random.Generator) -> bool:
         n = self.problem.n
-        trials = [list(range(n))] + [[int(x) for x in rng.permutation(n)] for _ in range(2)]
+        # evaluate costs tens of ms at 200 parts: fewer trials on big problems
+        trials = [list(range(n))] + [[int(x) for x in rng.permutation(n)] for _ in range(2 if n <= 60 else 0)]
         for seq in trials:
             ev = evaluate(self.problem, self.objective, seq)
             cost, feasible = self.cost(seq)

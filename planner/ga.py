@@ -6,11 +6,12 @@
   the mating pool (2.2.1);
 - crossover: partially matched crossover (PMX) with probability 0.90 (2.2.2);
 - mutation: swap mutation with probability 0.05 (2.2.3);
-- fitness: eq. 1, ``FF = 1 / (w_x dc + w_y tc - penalty)``, read as
-  ``1 / (cost + fitness_offset)`` where ``cost`` is the evaluator's weighted
-  cost (penalised when infeasible) and ``fitness_offset`` = 2 is the
-  feasibility index that reproduces Table 3's 0.2222 = 1 / (0.5*4 + 0.5*9 - 2)
-  with penalty -2 (2.2.4);
+- fitness: eq. 1, ``FF = 1 / (w_x dc + w_y tc - penalty)``; under the
+  ``seed000`` objective form the evaluator's cost is that denominator (the
+  "penalty" is a feasibility index of 2 for a feasible sequence, less for an
+  infeasible one: Table 3's 0.2222 = 1 / (0.5*4 + 0.5*9 - 2)), and the
+  roulette weight is FF itself; under other forms it is
+  ``1 / (cost + fitness_offset)``, offset 2 (2.2.4);
 - survivors: "for the next generation, only the better solutions are picked
   up": parents and offspring together, the best ``population`` survive;
 - termination: a fixed number of generations (Table 3).
@@ -30,6 +31,7 @@ import numpy as np
 
 from .base import register
 from .iterative import IterativePlanner, Run, Scored, positive_fitness, roulette
+from .objective import Objective
 
 
 def pmx(a: list[int], b: list[int], lo: int, hi: int) -> list[int]:
@@ -50,6 +52,17 @@ def pmx(a: list[int], b: list[int], lo: int, hi: int) -> list[int]:
             g = b[pos_in_a[g]]
         child[k] = g
     return child
+
+
+def roulette_weights(objective: Objective, costs: np.ndarray, offset: float) -> np.ndarray:
+    """Eq. 1 as the roulette wheel's weights.
+
+    Under seed 000's own form the cost already is eq. 1's denominator
+    ``w_x dc + w_y tc - penalty`` (feasibility index 2), so the weight is
+    ``FF = 1 / cost`` exactly; under any other form it is
+    ``1 / (cost + offset)``, the same shape with the feasibility index 2.
+    """
+    return positive_fitness(costs, 0.0 if objective.form == "seed000" else offset)
 
 
 def swap_mutation(seq: list[int], rng: np.random.Generator) -> list[int]:
@@ -89,7 +102,7 @@ class GeneticAlgorithm(IterativePlanner):
         size = len(pop)
         n = run.problem.n
         costs = np.array([s.cost for s in pop])
-        pool = roulette(positive_fitness(costs, p["fitness_offset"]), size, rng)
+        pool = roulette(roulette_weights(run.objective, costs, p["fitness_offset"]), size, rng)
         children: list[Scored] = []
         for k in range(0, size, 2):
             a = list(pop[pool[k]].sequence)

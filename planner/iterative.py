@@ -22,7 +22,6 @@ order-preserving repair), or by weights (an ant's choice, seed 003).
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -37,6 +36,9 @@ from .objective import Evaluation, Objective, evaluate
 from .problem import Problem
 
 log = logging.getLogger(__name__)
+
+#: iteration limit meaning "until the time or evaluation budget is spent"
+UNLIMITED = 2**62
 
 #: a callable giving the order in which to try the feasible next parts:
 #: ``order(placed, sequence_so_far, moves) -> list of part ids``
@@ -93,9 +95,76 @@ class Scorer:
         return evaluate(self.problem, self.objective, [int(p) for p in sequence])
 
 
+def rank(s: Scored) -> tuple[bool, float]:
+    """Sort key of the answer: feasible first, then by cost."""
+    return (not s.feasible, s.cost)
+
+
 # ---------------------------------------------------------------------------
 # feasible construction, repair
 # ---------------------------------------------------------------------------
+class Frontier:
+    """``problem.feasible_moves`` kept up to date part by part (same answers, faster).
+
+    Adding part p can change whether part i may go next only when p is in
+    one of i's masks (precedence, liaison, support, tool access, blocking,
+    grasp blocking), or when the set of auxiliary resources present changes;
+    only those parts are re-tested. ``tests/test_planner_optimisers.py``
+    checks it against ``feasible_moves``.
+    """
+
+    def __init__(self, problem: Problem):
+        self.problem = problem
+        n = problem.n
+        rel = [0] * n
+        for i in range(n):
+            m = problem.pred_mask[i]
+            if problem.liaison_mask is not None:
+                m |= problem.liaison_mask[i]
+            if problem.support_mask is not None:
+                m |= problem.support_mask[i]
+            if problem.tool_block_mask is not None:
+                m |= problem.tool_block_mask[i]
+            for a in range(len(problem.block_mask)):
+                m |= problem.block_mask[a][i]
+                if problem.grasp_block is not None:
+                    m |= problem.grasp_block[a][i]
+            rel[i] = m
+        dep = [0] * n  # dep[p]: parts whose feasibility may change when p is added
+        for i, m in enumerate(rel):
+            rest = m
+            while rest:
+                low = rest & -rest
+                dep[low.bit_length() - 1] |= 1 << i
+                rest ^= low
+        self.dependents = dep
+        self.has_aux = bool(problem.aux)
+
+    def start(self) -> dict[int, list[int]]:
+        return dict(self.problem.feasible_moves(0))
+
+    def child(self, moves: dict[int, list[int]], placed: int, part: int) -> dict[int, list[int]]:
+        """The moves after adding ``part`` to ``placed``, given ``moves`` at ``placed``."""
+        p = self.problem
+        new_placed = placed | (1 << part)
+        if placed == 0 or (
+            self.has_aux
+            and {r.name for r in p.aux_present(placed)} != {r.name for r in p.aux_present(new_placed)}
+        ):
+            return dict(p.feasible_moves(new_placed))
+        dep = self.dependents[part]
+        out = {i: d for i, d in moves.items() if i != part and not (dep >> i & 1)}
+        rest = dep & ~new_placed
+        while rest:
+            low = rest & -rest
+            i = low.bit_length() - 1
+            rest ^= low
+            dirs = p.feasible_directions(new_placed, i)
+            if dirs:
+                out[i] = dirs
+        return dict(sorted(out.items()))
+
+
 def construct(problem: Problem, order: OrderFn, max_nodes: int | None = None) -> list[int] | None:
     """A feasible sequence by depth-first search, trying moves in ``order``'s order.
 
@@ -105,14 +174,16 @@ def construct(problem: Problem, order: OrderFn, max_nodes: int | None = None) ->
     """
     n = problem.n
     full = (1 << n) - 1
+    frontier = Frontier(problem)
     dead: set[int] = set()
     seq: list[int] = []
     placed = 0
-    stack = [iter(order(placed, seq, problem.feasible_moves(placed)))]
+    moves = frontier.start()
+    stack = [(iter(order(placed, seq, list(moves.items()))), moves)]
     nodes = 1
     while stack:
         nxt = None
-        for p in stack[-1]:
+        for p in stack[-1][0]:
             if (placed | (1 << p)) not in dead:
                 nxt = p
                 break
@@ -122,6 +193,7 @@ def construct(problem: Problem, order: OrderFn, max_nodes: int | None = None) ->
             if seq:
                 placed &= ~(1 << seq.pop())
             continue
+        moves = frontier.child(stack[-1][1], placed, nxt)
         seq.append(nxt)
         placed |= 1 << nxt
         if placed == full:
@@ -129,7 +201,7 @@ def construct(problem: Problem, order: OrderFn, max_nodes: int | None = None) ->
         nodes += 1
         if max_nodes is not None and nodes > max_nodes:
             return None
-        stack.append(iter(order(placed, seq, problem.feasible_moves(placed))))
+        stack.append((iter(order(placed, seq, list(moves.items()))), moves))
     return None
 
 
@@ -241,10 +313,26 @@ class Run:
         return time.perf_counter() - self.started
 
     def offer(self, scored: Sequence[Scored]) -> None:
-        """Keep the best of ``scored`` if it beats the best so far (ties keep the older)."""
+        """Keep the best of ``scored`` if it beats the best so far (ties keep the older).
+
+        Feasible beats infeasible whatever the costs: under a weak penalty
+        (seed 002's ``w_p (n - v_p)``) an infeasible sequence may cost less
+        than every feasible one, and the search may follow it, but the answer
+        must be feasible when one was found.
+        """
         for s in scored:
-            if self.best is None or s.cost < self.best.cost:
+            if self.best is None or rank(s) < rank(self.best):
                 self.best = s
+
+    def progress(self) -> float:
+        """Fraction of the budget spent, 0..1 (iterations, time or evaluations, whichever is ahead)."""
+        b = self.budget
+        f = self.iteration / self.max_iterations if self.max_iterations < UNLIMITED else 0.0
+        if b.time_s is not None and b.time_s > 0:
+            f = max(f, self.elapsed() / b.time_s)
+        if b.evaluations is not None and b.evaluations > 0:
+            f = max(f, self.score.evaluations / b.evaluations)
+        return min(1.0, f)
 
     def done(self) -> bool:
         b = self.budget
@@ -285,10 +373,22 @@ class IterativePlanner(Planner):
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
         self.params = coerce_params(self.name, self.defaults, params)
+        self.explicit = frozenset(params)
 
     def iterations_limit(self, params: dict[str, Any]) -> int:
         """Number of iterations when the budget does not fix it."""
         return int(params[self.iterations_param])
+
+    def max_iterations(self, budget: Budget, params: dict[str, Any]) -> int:
+        """``Budget.iterations``; else the iteration parameter if it was given; else,
+        under a time or evaluation budget, as many as that budget allows; else the default."""
+        if budget.iterations is not None:
+            return int(budget.iterations)
+        if self.iterations_param in self.explicit:
+            return self.iterations_limit(params)
+        if budget.time_s is not None or budget.evaluations is not None:
+            return UNLIMITED
+        return self.iterations_limit(params)
 
     # -- subclass hooks -------------------------------------------------
     def setup(self, run: Run) -> list[Scored]:
@@ -329,9 +429,11 @@ class IterativePlanner(Planner):
         budget = budget if budget is not None else Budget()
         rng = rng if rng is not None else np.random.default_rng()
         params = dict(self.params)
-        max_it = budget.iterations if budget.iterations is not None else self.iterations_limit(params)
+        max_it = self.max_iterations(budget, params)
         run = Run(problem, objective, budget, rng, params, Scorer(problem, objective), max_it)
         initial = self.setup(run)
+        if not initial:
+            raise PlanningError(f"{self.name}: setup produced no initial solution")
         run.offer(initial)
         run.initial_best = run.best
         while not run.done():
@@ -378,6 +480,7 @@ class IterativePlanner(Planner):
             history_mean=run.history_mean,
             params=dict(run.params),
             initial_best_cost=None if init is None else init.cost,
+            extra={"evaluations": run.score.evaluations, "fast_cost": run.score.fast is not None},
         )
 
 
@@ -395,7 +498,13 @@ def roulette(weights: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarra
 
 
 def positive_fitness(costs: np.ndarray, offset: float) -> np.ndarray:
-    """Seed 000 eq. 1's shape, ``1 / (cost + offset)``, kept positive for any costs."""
-    c = np.asarray(costs, dtype=float)
-    shift = offset - min(0.0, float(c.min())) if math.isfinite(float(c.min())) else offset
-    return 1.0 / (c + shift)
+    """Seed 000 eq. 1's shape, ``1 / (cost + offset)``, for roulette weights.
+
+    When some ``cost + offset`` is not positive (eq. 1 has no meaning there),
+    all are shifted so that the smallest is 1.
+    """
+    d = np.asarray(costs, dtype=float) + offset
+    lo = float(d.min())
+    if lo <= 0.0:
+        d = d - lo + 1.0
+    return 1.0 / d

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import PlanningError
 from .base import Result, register
-from .iterative import IterativePlanner, Run, Scored
+from .iterative import UNLIMITED, IterativePlanner, Run, Scored
 
 MOVES = ("swap", "insert", "mixed")
 
@@ -125,5 +125,10 @@ class SimulatedAnnealing(IterativePlanner):
             if x >= 0 or rng.random() < math.exp(x):  # eq. 1, t = e^x
                 self.current = q
             run.offer([q])
-        self.temperature = max(T * p["cooling"], p["t_min"])
+        if run.max_iterations >= UNLIMITED:
+            # time or evaluation budget: cool geometrically so t_min is reached as it runs out
+            T = p["t_max"] * (p["t_min"] / p["t_max"]) ** run.progress()
+            self.temperature = max(T, p["t_min"])
+        else:
+            self.temperature = max(T * p["cooling"], p["t_min"])
         return met

@@ -1,0 +1,89 @@
+"""Generated planning problems of any size, shaped like the seeds' products.
+
+For benchmarks and tests: a base part, then parts that each sit on an
+earlier part (a precedence tree, seed 000 Table 1 style, with some extra
+precedences), insert mostly downward (-z) with some side and upward
+insertions (seed 000's last row), and need one or more grippers (functional
+parts) or tools (fasteners) from small shop-floor sets (seed 000 Table 2).
+Optionally each part also has a task time (seed 003). No geometry: the
+model holds ``precedence``, ``part_directions``, ``tools``, ``task_times_s``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Model, PartInfo, ToolChoice
+
+GRIPPERS = ("2_finger_parallel", "2_finger_adaptive", "3_finger_adaptive")
+TOOLS = ("slotted_screwdriver", "phillips_screwdriver", "allen_key", "open_end_wrench", "hammer", "press")
+DIRECTION_WEIGHTS = {"-z": 0.6, "+z": 0.1, "+x": 0.075, "-x": 0.075, "+y": 0.075, "-y": 0.075}
+
+
+def random_model(
+    n: int,
+    seed: int | None = 0,
+    *,
+    window: int = 6,
+    extra_precedence: float = 0.3,
+    second_direction: float = 0.3,
+    fastener_share: float = 0.4,
+    task_times: bool = False,
+) -> Model:
+    """A random ``n``-part model (part 0 is the base), reproducible from ``seed``.
+
+    window : each part's parent is one of the ``window`` parts before it, so
+        the precedence tree is deep and narrow when small (fewer feasible
+        sequences), shallow and wide when large
+    extra_precedence : chance of a second required predecessor
+    second_direction : chance that a part may also go in along a second direction
+    fastener_share : share of fasteners (tools) among the parts (grippers otherwise)
+    """
+    if n < 1:
+        raise ValueError("a model needs at least one part")
+    rng = np.random.default_rng(seed)
+    names = [f"p{k:03d}" for k in range(n)]
+    prec = np.zeros((n, n), dtype=bool)
+    for i in range(1, n):
+        lo = max(0, i - window)
+        prec[i, int(rng.integers(lo, i))] = True
+        if i > 1 and rng.random() < extra_precedence:
+            prec[i, int(rng.integers(max(0, i - 2 * window), i))] = True
+    dnames = list(DIRECTION_WEIGHTS)
+    dp = np.array(list(DIRECTION_WEIGHTS.values()))
+    part_directions: dict[str, list[str]] = {}
+    tools: dict[str, list[ToolChoice]] = {}
+    parts = []
+    times: dict[str, float] = {}
+    for i, nm in enumerate(names):
+        fastener = i > 0 and rng.random() < fastener_share
+        parts.append(PartInfo(nm, kind="fastener" if fastener else "functional"))
+        dirs = [dnames[int(rng.choice(len(dnames), p=dp))]]
+        if rng.random() < second_direction:
+            dirs.append(dnames[int(rng.choice(len(dnames), p=dp))])
+        part_directions[nm] = sorted(set(dirs))
+        if fastener:
+            k = 1 + int(rng.random() < 0.3)
+            chosen = rng.choice(len(TOOLS), size=k, replace=False)
+            tools[nm] = [ToolChoice(TOOLS[c], "tool", float(rng.integers(3, 15))) for c in chosen]
+        else:
+            k = 1 + int(rng.integers(0, 3))
+            chosen = rng.choice(len(GRIPPERS), size=k, replace=False)
+            tools[nm] = [ToolChoice(GRIPPERS[c], "gripper", None) for c in chosen]
+        if task_times:
+            times[nm] = float(rng.integers(2, 20))
+    # shuffle the numbering so that index order says nothing about the tree
+    perm = rng.permutation(n)  # new index of old part k is perm[k]
+    inv = np.argsort(perm)
+    parts = [parts[int(k)] for k in inv]
+    prec = prec[np.ix_(inv, inv)]
+    return Model(
+        parts=parts,
+        precedence=prec,
+        part_directions={parts[k].name: part_directions[parts[k].name] for k in range(n)},
+        base_part=names[0],
+        tools={parts[k].name: tools[parts[k].name] for k in range(n)},
+        task_times_s=times or None,
+        name=f"random{n}_s{seed}",
+        source="asmplan.planner.synthetic.random_model",
+    )
