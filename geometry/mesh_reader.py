@@ -7,6 +7,7 @@ PLY and OFF carry no names, so their parts are named after the file.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ TRIMESH_TYPES = {
     ".3mf": "3mf", ".off": "off",
 }
 UNNAMED = {"stl", "ply", "off"}
+PLACEHOLDER = re.compile(r"^geometry_\d+$")
 # z-up from glTF's y-up is the loader's job; this is only the declared convention
 DECLARED = {"glb": (1.0, "Y"), "gltf": (1.0, "Y")}
 
@@ -62,8 +64,9 @@ def read_trimesh(path: Path) -> RawScene:
             v = trimesh.transform_points(v, transform)
             if np.linalg.det(transform[:3, :3]) < 0:
                 f = f[:, ::-1]
-        # trimesh names an unnamed OBJ object after the file
-        name = path.stem if ftype in UNNAMED or str(node) == path.name else str(node)
+        # trimesh names an unnamed OBJ object after the file, other unnamed objects geometry_<k>
+        unnamed = ftype in UNNAMED or str(node) == path.name or PLACEHOLDER.match(str(node))
+        name = path.stem if unnamed else str(node)
         part = Part(name=name, vertices=v, faces=f, source=f"{path}:{node}", material=_material(geom))
         info = geom.metadata.get("asmplan") if isinstance(geom.metadata, dict) else None
         if isinstance(info, dict):  # written by asmplan.geometry.write_glb
