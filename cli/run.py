@@ -1,0 +1,181 @@
+"""``asmplan run`` (the whole pipeline) and ``asmplan record`` (a rerun recording of results)."""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Any
+
+import click
+
+from .common import echo_json, json_option, progress_enabled, table
+
+
+class _Progress:
+    """Stage lines on stderr always; a click progress bar per stage only on a terminal."""
+
+    def __init__(self) -> None:
+        self.bars = progress_enabled()
+        self.stage: str | None = None
+        self.bar: Any = None
+        self.done = 0
+
+    def __call__(self, stage: str, fraction: float) -> None:
+        if stage != self.stage and fraction >= 1.0:
+            return  # a stage finishing after its sub-stages: nothing new to show
+        if stage != self.stage:
+            self.close()
+            self.stage = stage
+            if self.bars:
+                self.bar = click.progressbar(length=1000, label=f"{stage:<24}", file=click.get_text_stream("stderr"))
+                self.bar.__enter__()
+                self.done = 0
+            else:
+                click.echo(f"asmplan: {stage} ...", err=True)
+        if self.bar is not None:
+            step = int(fraction * 1000) - self.done
+            if step > 0:
+                self.bar.update(step)
+                self.done += step
+
+    def close(self) -> None:
+        if self.bar is not None:
+            with contextlib.suppress(Exception):
+                self.bar.__exit__(None, None, None)
+            self.bar = None
+
+
+@click.command()
+@click.argument("file", type=click.Path(exists=True))
+@click.option("-o", "--output", "outdir", type=click.Path(file_okay=False), required=True, help="Output folder (replaced atomically).")
+@click.option("--planner", default="auto", show_default=True, help="auto (exact within budget, else best metaheuristic) or a planner name.")
+@click.option("--budget-s", type=float, default=30.0, show_default=True, help="Planning time budget in seconds.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed of the metaheuristics.")
+@click.option("--objective", "form", default="weighted", show_default=True, help="Objective form (see `asmplan plan --help`).")
+@click.option("--no-compare", is_flag=True, help="Under auto, skip the metaheuristics when the exact planner proves optimality.")
+@click.option("--dfa-case", type=click.Choice(["1", "2"]), default="1", show_default=True, help="Seed 001 DFA case.")
+@click.option("--spawn", is_flag=True, help="Also stream the recording to a spawned rerun viewer.")
+@click.option("--connect", default=None, help="Also stream the recording to a viewer at this URL (rerun+http://HOST:PORT/proxy).")
+@click.option("--no-html", is_flag=True, help="Write report.md only.")
+@json_option
+def run(
+    file: str,
+    outdir: str,
+    planner: str,
+    budget_s: float,
+    seed: int,
+    form: str,
+    no_compare: bool,
+    dfa_case: str,
+    spawn: bool,
+    connect: str | None,
+    no_html: bool,
+    as_json: bool,
+) -> None:
+    """Run the whole pipeline on a CAD FILE and write every result into a folder.
+
+    Loads the assembly, extracts contacts and blocking, selects tools, plans
+    (exact where it finishes within the budget, else the best metaheuristic),
+    proposes DFA merges, and writes model.json, plan.json, plans/, recording.rrd
+    (rerun), animated.usda, convergence.png, report.md and report.html. The
+    folder appears only when everything is written.
+
+    Example: asmplan run samples/gear9/gear9.usda -o out/gear9 --budget-s 20
+    """
+    from ..viz.pipeline import RunOptions, run_pipeline
+
+    options = RunOptions(
+        planner=planner, budget_s=budget_s, seed=seed, compare=not no_compare, objective_form=form,
+        dfa_case=int(dfa_case), spawn=spawn, connect=connect, html=not no_html,
+    )
+    progress = _Progress()
+    try:
+        result = run_pipeline(file, outdir, options, progress=progress)
+    finally:
+        progress.close()
+    if as_json:
+        echo_json({
+            "outdir": str(result.outdir),
+            "files": {k: str(v) for k, v in result.files.items()},
+            "planner": result.plan.planner,
+            "optimal": result.plan.optimal,
+            "totals": result.plan.totals,
+            "sequence": result.plan.sequence,
+            "stages": [{"name": s.name, "status": s.status, "seconds": round(s.seconds, 3), "message": s.message}
+                       for s in result.stages],
+            "warnings": result.warnings,
+        })
+        return
+    p = result.plan
+    rows = [[k + 1, s.part, s.direction, s.tool or "", f"{s.time_s:g}",
+             "yes" if s.direction_change else "", "yes" if s.tool_change else ""] for k, s in enumerate(p.steps)]
+    click.echo(table(rows, ["step", "part", "direction", "tool", "time s", "dir change", "tool change"]))
+    proof = {True: "proven optimal", False: "not optimal", None: "optimality unknown"}[p.optimal]
+    click.echo(f"planner {p.planner}: {proof}; " + ", ".join(f"{k} {v:g}" for k, v in p.totals.items()))
+    if p.merges:
+        click.echo("DFA merge groups: " + "; ".join(", ".join(g) for g in p.merges))
+    for s in result.stages:
+        if s.status != "done":
+            click.echo(f"note: stage {s.name} {s.status}: {s.message}", err=True)
+    for w in result.warnings:
+        click.echo(f"warning: {w}", err=True)
+    click.echo(f"wrote {result.outdir}/: " + ", ".join(sorted(v.name for v in result.files.values())))
+
+
+@click.command()
+@click.argument("model_file", metavar="MODEL", type=click.Path(exists=True, dir_okay=False))
+@click.argument("plan_files", metavar="PLAN...", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
+@click.option("--assembly", "assembly_file", type=click.Path(exists=True), default=None, help="CAD file of the assembly (meshes); without it the recording has no 3D view.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="The .rrd file to write (atomic).")
+@click.option("--label", "labels", multiple=True, help="Label per plan, in order (default: planner names).")
+@click.option("--color-by", type=click.Choice(["kind", "material"]), default="kind", show_default=True)
+@click.option("--spawn", is_flag=True, help="Also stream to a spawned rerun viewer.")
+@click.option("--connect", default=None, help="Also stream to a viewer at this URL (rerun+http://HOST:PORT/proxy).")
+def record(
+    model_file: str,
+    plan_files: tuple[str, ...],
+    assembly_file: str | None,
+    output: str | None,
+    labels: tuple[str, ...],
+    color_by: str,
+    spawn: bool,
+    connect: str | None,
+) -> None:
+    """Record existing results (a model and one or more plans) for the rerun viewer.
+
+    Each plan gets its own entity subtree, so planners (or a design before and
+    after a redesign) can be compared in one recording: the assembly building
+    itself step by step, insertion arrows, lines to blocking parts, per-step
+    annotations, and each planner's convergence.
+
+    Example: asmplan record out/model.json out/plans/ga.json out/plans/sa.json --assembly samples/gear9/gear9.usda -o cmp.rrd
+    """
+    from ..errors import InputError
+    from ..model import Model
+    from ..plan import Plan
+    from ..viz.rerun_log import record as do_record
+    from ..viz.steps import VizOptions
+
+    if output is None and not spawn and connect is None:
+        raise click.UsageError("give -o FILE.rrd, --spawn or --connect URL")
+    if labels and len(labels) != len(plan_files):
+        raise click.UsageError(f"{len(labels)} --label for {len(plan_files)} plans")
+    model = Model.load(model_file)
+    plans = [Plan.load(p) for p in plan_files]
+    assembly = None
+    if assembly_file is not None:
+        from ..geometry import load_assembly
+
+        assembly = load_assembly(assembly_file)
+    try:
+        result = do_record(
+            output, assembly, model, plans, labels=list(labels) or None,
+            options=VizOptions(color_by=color_by), spawn=spawn, connect=connect,
+        )
+    except ValueError as err:
+        raise InputError(None, str(err)) from None
+    for w in result.warnings:
+        click.echo(f"warning: {w}", err=True)
+    where = [str(result.path)] if result.path else []
+    if result.live:
+        where.append(result.live)
+    click.echo(f"recorded {', '.join(f'{k} ({v} steps)' for k, v in result.steps.items())} to {' and '.join(where) or 'nothing'}")

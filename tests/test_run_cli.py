@@ -1,0 +1,159 @@
+"""``asmplan run`` on the gear sample (run once, module-scoped) and ``asmplan record``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from asmplan.cli.main import cli
+from click.testing import CliRunner
+
+FILES = ("model.json", "plan.json", "recording.rrd", "animated.usda", "report.md", "report.html", "convergence.png")
+
+
+@pytest.fixture(scope="module")
+def gear_run(samples_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "gear9"
+    r = CliRunner().invoke(cli, ["run", str(samples_dir / "gear9" / "gear9.usda"), "-o", str(out),
+                                 "--budget-s", "2", "--json"])
+    assert r.exit_code == 0, r.output
+    return out, json.loads(r.stdout)
+
+
+def test_run_writes_every_file(gear_run):
+    out, info = gear_run
+    for name in FILES:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    assert (out / "convergence.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not [p for p in out.parent.iterdir() if p.name.startswith(".gear9")], "temporary folder left behind"
+    assert set(info["files"]) >= {"model", "plan", "recording", "animated_usd", "report", "report_html", "convergence"}
+
+
+def test_run_stages_are_done_or_say_why_not(gear_run):
+    import asmplan.dfa as dfa
+
+    _, info = gear_run
+    status = {s["name"]: s for s in info["stages"]}
+    for name in ("load", "extract", "tools", "plan", "write"):
+        assert status[name]["status"] == "done", status[name]
+    if hasattr(dfa, "reduce_levels"):
+        assert status["dfa"]["status"] == "done"
+    else:  # the DFA stage is not built: the run says so, it does not invent merges
+        assert status["dfa"]["status"] == "skipped" and "DFA stage not available" in status["dfa"]["message"]
+
+
+def test_run_plan_is_a_feasible_sequence_of_the_gear(gear_run):
+    from asmplan.model import Model
+    from asmplan.plan import Plan
+
+    out, info = gear_run
+    model = Model.load(out / "model.json")
+    plan = Plan.load(out / "plan.json")
+    assert plan.feasible and sorted(plan.sequence) == sorted(model.names) and len(plan.steps) == 9
+    assert plan.sequence == info["sequence"]
+    # seed 001's gear: the shaft is the base part and goes first
+    assert plan.sequence[0] == "shaft_1"
+    assert all(s.tool for s in plan.steps), "tooling ran, so every step names a tool or gripper"
+    if plan.planner == "exact":
+        assert plan.optimal is True
+    assert (out / "plans" / f"{plan.planner}.json").is_file()
+
+
+def test_run_recording_and_usd_follow_the_plan(gear_run):
+    import numpy as np
+    from asmplan.plan import Plan
+    from pxr import Usd, UsdGeom
+    from rerun.chunk import RrdReader
+
+    out, _ = gear_run
+    plan = Plan.load(out / "plan.json")
+    chosen = plan.planner
+    steps, texts = set(), {}
+    for chunk in RrdReader(out / "recording.rrd").stream():
+        if chunk.entity_path == f"/{chosen}/log":
+            rb = chunk.to_record_batch()
+            for st, txt in zip(rb.column("step").to_pylist(), rb.column("TextLog:text").to_pylist(), strict=True):
+                steps.add(st)
+                texts[st] = txt[0]
+    assert steps == set(range(1, 10))
+    last = plan.steps[-1]
+    assert texts[9].startswith(f"step 9/9: {last.part} along {last.direction} with ")
+    stage = Usd.Stage.Open(str(out / "animated.usda"))
+    f = 12
+    assert stage.GetEndTimeCode() == 9 * f
+    prims = {p.GetAttribute("asmplan:name").Get(): p for p in stage.GetDefaultPrim().GetChildren()
+             if p.GetAttribute("asmplan:name")}
+    for k, step in enumerate(plan.steps):
+        prim = prims[step.part]
+        assert prim.GetAttribute("asmplan:step").Get() == k + 1
+        at_end = UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(Usd.TimeCode((k + 1) * f))
+        before = UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(Usd.TimeCode(k * f))
+        assert np.allclose(at_end.ExtractTranslation(), 0.0)
+        assert np.linalg.norm(before.ExtractTranslation()) > 0.05  # exploded until its step
+
+
+def test_report_has_sequence_and_matrices(gear_run):
+    from asmplan.plan import Plan
+
+    out, _ = gear_run
+    md = (out / "report.md").read_text()
+    plan = Plan.load(out / "plan.json")
+    assert f"## Sequence: {plan.planner}" in md
+    first = plan.steps[0]
+    assert f"| 1 | {first.part} | functional | {first.direction} |" in md
+    assert "### Liaison (i touches j)" in md and "### Blocking along +x" in md
+    assert "![convergence](convergence.png)" in md
+    html = (out / "report.html").read_text()
+    assert html.startswith("<!DOCTYPE html>") and '<img src="convergence.png"' in html
+
+
+def test_record_command_compares_plans(gear_run, samples_dir, tmp_path):
+    from rerun.chunk import RrdReader
+
+    out, _ = gear_run
+    plans = sorted((out / "plans").glob("*.json"))
+    assert len(plans) >= 2
+    rrd = tmp_path / "cmp.rrd"
+    r = CliRunner().invoke(cli, ["record", str(out / "model.json"), str(plans[0]), str(plans[1]),
+                                 "--assembly", str(samples_dir / "gear9" / "gear9.usda"), "-o", str(rrd),
+                                 "--label", "first", "--label", "second", "--color-by", "material"])
+    assert r.exit_code == 0, r.output
+    assert "first (9 steps)" in r.output and "second (9 steps)" in r.output
+    ents = {c.entity_path for c in RrdReader(rrd).stream()}
+    assert "/first/world/parts/shaft_1" in ents and "/second/world/parts/shaft_1" in ents
+
+
+def test_broken_input_leaves_no_output_folder(tmp_path):
+    bad = tmp_path / "broken.usda"
+    bad.write_text("#usda 1.0\n(\n  this is not USD\n")
+    out = tmp_path / "results"
+    r = CliRunner().invoke(cli, ["run", str(bad), "-o", str(out)])
+    assert r.exit_code != 0
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.usda"]
+
+
+def test_failed_run_keeps_the_previous_results(tmp_path):
+    bad = tmp_path / "broken.stl"
+    bad.write_bytes(b"solid nothing\nendsolid\n")
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "plan.json").write_text("{}")
+    r = CliRunner().invoke(cli, ["run", str(bad), "-o", str(out)])
+    assert r.exit_code != 0
+    assert sorted(p.name for p in out.iterdir()) == ["plan.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.stl", "results"]
+
+
+def test_main_prints_one_error_line(tmp_path, capsys):
+    from asmplan.cli.main import main
+
+    bad = tmp_path / "broken.usda"
+    bad.write_text("not usd at all")
+    with pytest.raises(SystemExit) as exc:
+        main(["run", str(bad), "-o", str(tmp_path / "o")])
+    assert exc.value.code != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("error: ") and "broken.usda" in err[-1] and "Traceback" not in "\n".join(err)
+    assert not Path(tmp_path / "o").exists()

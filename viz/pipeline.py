@@ -1,0 +1,298 @@
+"""The whole pipeline as one call: CAD file in, a folder of results out.
+
+load -> extract -> select tools -> plan -> DFA -> write (model.json, plan.json,
+plans/<planner>.json, recording.rrd, animated.usda, convergence.png,
+report.md, report.html). The folder is written atomically
+(:func:`asmplan.fileio.atomic_dir`): a run that fails leaves no folder, and an
+existing folder is replaced only by a complete one.
+
+Planner ``auto``: the exact planner first, with half the time budget; its
+answer is taken when it proves optimality. The metaheuristics (every other
+planner in the registry) then share the rest of the budget: the best of them
+is taken when the exact planner did not prove its answer, and otherwise they
+are kept for comparison (their gap to the proven optimum is in the report).
+
+A stage that is not built (a module missing from this installation) is
+reported plainly: extraction is required (there is nothing to plan without
+it); tooling and DFA are skipped with a note in the result and the report.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..errors import AsmplanError, PlanningError
+from ..fileio import atomic_dir
+
+if TYPE_CHECKING:
+    from ..geometry.assembly import Assembly
+    from ..model import Model
+    from ..plan import Plan
+
+log = logging.getLogger(__name__)
+
+Progress = Callable[[str, float], None]
+STAGES = ("load", "extract", "tools", "plan", "dfa", "write")
+
+
+class StageMissing(AsmplanError):
+    """A pipeline stage this run needs is not available in this installation."""
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How ``asmplan run`` plans.
+
+    planner : "auto" or a registered planner name
+    budget_s : total planning time budget in seconds
+    exact_share : fraction of ``budget_s`` the exact planner gets under "auto"
+    compare : under "auto", also run the metaheuristics when the exact planner
+        proved optimality (for the report's comparison)
+    dfa_case : seed 001's DFA case (1 or 2)
+    """
+
+    planner: str = "auto"
+    budget_s: float = 30.0
+    exact_share: float = 0.5
+    seed: int | None = 0
+    compare: bool = True
+    objective_form: str = "weighted"
+    dfa_case: int = 1
+    spawn: bool = False
+    connect: str | None = None
+    html: bool = True
+
+
+@dataclass
+class StageReport:
+    name: str
+    status: str  # "done", "skipped" (stage not built), "failed"
+    seconds: float = 0.0
+    message: str = ""
+
+
+@dataclass
+class RunResult:
+    """What :func:`run_pipeline` produced; ``files`` maps a role to its path in ``outdir``."""
+
+    outdir: Path
+    plan: Plan
+    plans: list[Plan]
+    model: Model
+    files: dict[str, Path] = field(default_factory=dict)
+    stages: list[StageReport] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    dfa: Any = None
+
+
+def _missing(err: ImportError, what: str) -> bool:
+    """True when ``err`` says the stage module itself is absent (not a bug inside it)."""
+    name = getattr(err, "name", "") or ""
+    return name.startswith("asmplan.") or what in str(err)
+
+
+class _Stages:
+    """Times stages, forwards progress, and records what each stage did."""
+
+    def __init__(self, progress: Progress | None):
+        self.progress = progress
+        self.reports: list[StageReport] = []
+
+    def tick(self, stage: str, fraction: float) -> None:
+        if self.progress is not None:
+            self.progress(stage, min(max(float(fraction), 0.0), 1.0))
+
+    def run(self, name: str, fn: Callable[[], Any]) -> Any:
+        t0 = time.perf_counter()
+        self.tick(name, 0.0)
+        try:
+            out = fn()
+        except BaseException:
+            self.reports.append(StageReport(name, "failed", time.perf_counter() - t0))
+            raise
+        self.tick(name, 1.0)
+        self.reports.append(StageReport(name, "done", time.perf_counter() - t0))
+        return out
+
+    def skip(self, name: str, message: str) -> None:
+        log.info("%s: %s", name, message)
+        self.reports.append(StageReport(name, "skipped", 0.0, message))
+
+
+def _extract(assembly: Assembly, stages: _Stages) -> Model:
+    try:
+        from ..extraction import extract
+    except ImportError as err:
+        raise StageMissing(f"the extraction stage is not available ({err}); asmplan run cannot plan without it") from None
+    try:
+        return extract(assembly, progress=lambda s, f: stages.tick(f"extract: {s}", f))
+    except (ImportError, AttributeError) as err:
+        if isinstance(err, ImportError) and _missing(err, "extraction"):
+            raise StageMissing(f"the extraction stage is not available ({err}); asmplan run cannot plan without it") from None
+        raise
+
+
+def _tools(model: Model, assembly: Assembly, stages: _Stages) -> Model:
+    try:
+        from ..tooling import select_tools
+    except ImportError as err:
+        stages.skip("tools", f"tooling stage not available ({err}): plans carry no tools")
+        return model
+    # The meshes let shape rules (gripper span, head size) measure the parts.
+    meshes = {p.name: (p.vertices, p.faces) for p in assembly.parts}
+    return stages.run("tools", lambda: select_tools(model, meshes=meshes).apply(model))
+
+
+def _plan(model: Model, options: RunOptions, stages: _Stages, warnings: list[str]) -> tuple[Plan, list[Plan]]:
+    from ..planner import Budget, Objective, Problem, load_planners, solve
+
+    objective = Objective(form=options.objective_form)
+    problem = Problem.from_model(model)
+    registry = load_planners()
+
+    def one(name: str, seconds: float, default_iterations: bool = False) -> Plan:
+        stages.tick(f"plan: {name}", 0.0)
+        # A time budget alone makes a metaheuristic run until the time is up; for a mere
+        # comparison with a proven optimum its own default iteration count is enough.
+        cls = registry[name]
+        its = cls.defaults.get(getattr(cls, "iterations_param", ""), None) if default_iterations else None
+        budget = Budget(time_s=max(seconds, 0.05), iterations=None if its is None else int(its))
+        result = solve(problem, objective, name, budget, options.seed)
+        plan = result.to_plan(problem, objective)
+        plan.model = model.name or model.source or None
+        stages.tick(f"plan: {name}", 1.0)
+        return plan
+
+    if options.planner != "auto":
+        if options.planner not in registry:
+            raise PlanningError(f"unknown planner {options.planner!r}; valid: auto, {', '.join(sorted(registry))}")
+        plan = one(options.planner, options.budget_s)
+        return plan, [plan]
+
+    plans: list[Plan] = []
+    t0 = time.perf_counter()
+    exact = None
+    if "exact" in registry:
+        exact = one("exact", options.budget_s * options.exact_share)
+        plans.append(exact)
+    heuristics = [n for n in registry if n != "exact"]
+    proven = exact is not None and exact.optimal is True and exact.feasible
+    if heuristics and (not proven or options.compare):
+        left = max(options.budget_s - (time.perf_counter() - t0), 0.1 * options.budget_s)
+        for name in heuristics:
+            try:
+                plans.append(one(name, left / len(heuristics), default_iterations=proven))
+            except PlanningError as err:  # one heuristic failing must not lose the others' answers
+                warnings.append(f"planner {name} failed: {err}")
+    if not plans:
+        raise PlanningError("no planner is registered")
+    if proven:
+        return exact, plans  # type: ignore[return-value]
+    feasible = [p for p in plans if p.feasible]
+    pool = feasible or plans
+    best = min(pool, key=lambda p: p.totals.get("cost", math.inf))
+    if not feasible:
+        warnings.append("no planner found a feasible sequence; the plan written is the least infeasible")
+    return best, plans
+
+
+def _dfa(model: Model, plan: Plan, options: RunOptions, stages: _Stages) -> Any:
+    try:
+        from ..dfa import reduce_levels
+    except ImportError as err:
+        stages.skip("dfa", f"DFA stage not available ({err}): no merge proposals")
+        return None
+
+    def go() -> Any:
+        red = reduce_levels(model, plan.sequence, [s.direction for s in plan.steps], case=options.dfa_case)
+        groups = getattr(red, "merges", None) or getattr(red, "groups", None)
+        if groups:
+            plan.merges = [[model.names[g] if isinstance(g, int) else str(g) for g in grp] for grp in groups]
+        return red
+
+    return stages.run("dfa", go)
+
+
+def run_pipeline(
+    source: str | Path,
+    outdir: str | Path,
+    options: RunOptions | None = None,
+    progress: Progress | None = None,
+) -> RunResult:
+    """Run every stage on the CAD file ``source`` and write the results into ``outdir`` (atomic)."""
+    from ..geometry import load_assembly
+    from .report import plot_convergence, write_report
+    from .rerun_log import record
+    from .usd_anim import write_animated_usd
+
+    options = options or RunOptions()
+    stages = _Stages(progress)
+    warnings: list[str] = []
+    assembly = stages.run("load", lambda: load_assembly(source))
+    model = stages.run("extract", lambda: _extract(assembly, stages))
+    model = _tools(model, assembly, stages)
+    plan, plans = stages.run("plan", lambda: _plan(model, options, stages, warnings))
+    dfa = _dfa(model, plan, options, stages)
+    for p in plans:
+        if p is not plan:
+            p.merges = []
+    outdir = Path(outdir)
+    files: dict[str, Path] = {}
+
+    def write() -> None:
+        with atomic_dir(outdir) as tmp:
+            model.save(tmp / "model.json")
+            plan.save(tmp / "plan.json")
+            files["model"], files["plan"] = outdir / "model.json", outdir / "plan.json"
+            if len(plans) > 1:
+                (tmp / "plans").mkdir()
+                for p in plans:
+                    p.save(tmp / "plans" / f"{p.planner}.json")
+                files["plans"] = outdir / "plans"
+            ordered = [plan] + [p for p in plans if p is not plan]
+            labels = [p.planner for p in ordered]  # one run per planner: unique
+            rec = record(
+                tmp / "recording.rrd", assembly, model, ordered, labels=labels,
+                spawn=options.spawn, connect=options.connect,
+                progress=lambda s, f: stages.tick("write: recording", f),
+            )
+            warnings.extend(rec.warnings)
+            files["recording"] = outdir / "recording.rrd"
+            write_animated_usd(tmp / "animated.usda", assembly, plan, model=model)
+            files["animated_usd"] = outdir / "animated.usda"
+            png = plot_convergence(plans, tmp / "convergence.png")
+            if png is not None:
+                files["convergence"] = outdir / "convergence.png"
+            else:
+                warnings.append("no planner recorded a convergence history: no convergence.png")
+            notes = [f"chosen plan: {plan.planner}" + (" (proven optimal)" if plan.optimal else "")]
+            notes += [f"stage {s.name}: {s.status}" + (f" ({s.message})" if s.message else "")
+                     for s in stages.reports if s.status != "done"] + warnings
+            rep = write_report(
+                tmp / "report.md", model, ordered, assembly=assembly, labels=labels, dfa=dfa,
+                convergence_png="convergence.png" if png is not None else None,
+                files={k: v.name for k, v in files.items()}, notes=notes, html_too=options.html,
+            )
+            files["report"] = outdir / "report.md"
+            if rep.html is not None:
+                files["report_html"] = outdir / "report.html"
+
+    stages.run("write", write)
+    _readable(outdir)
+    return RunResult(outdir, plan, plans, model, files, stages.reports, warnings, dfa)
+
+
+def _readable(folder: Path) -> None:
+    """Give the results the usual permissions (umask applied): the temp folder was private (0700)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    folder.chmod(0o777 & ~umask)
+    for p in folder.rglob("*"):
+        p.chmod((0o777 if p.is_dir() else 0o666) & ~umask)

@@ -1,0 +1,297 @@
+"""The run report: sequence table, matrices, DFA result and convergence plot, as Markdown and HTML.
+
+The report is built once as a list of blocks (heading, paragraph, table,
+image, preformatted text) and rendered twice, so the Markdown and the HTML
+always say the same thing. The convergence plot is a PNG drawn with
+matplotlib's Agg backend (no display needed).
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..fileio import atomic_path
+from .steps import plan_labels, step_views
+
+if TYPE_CHECKING:
+    from ..geometry.assembly import Assembly
+    from ..model import Model
+    from ..plan import Plan
+
+DENSE_MATRIX_MAX_PARTS = 30  # larger matrices are listed as pairs: a 500 x 500 table helps nobody
+
+
+@dataclass
+class Block:
+    """One piece of the report: kind is h1/h2/h3, p, table, img, pre or list."""
+
+    kind: str
+    text: str = ""
+    header: list[str] = field(default_factory=list)
+    rows: list[list[Any]] = field(default_factory=list)
+    items: list[str] = field(default_factory=list)
+
+
+@dataclass
+class ReportFiles:
+    markdown: Path
+    html: Path | None = None
+    convergence_png: Path | None = None
+
+
+def plot_convergence(plans: Sequence[Plan], path: str | Path, labels: list[str] | None = None) -> Path | None:
+    """Draw every plan's ``history`` against iteration into a PNG.
+
+    Top panel: best cost per iteration, with each proven optimum as a dotted
+    line (so each heuristic's gap shows); bottom panel: mean cost of the
+    population (log scale: infeasibility penalties dwarf the real costs).
+    Returns None, writing nothing, when no plan has a history (an exact
+    planner has none).
+    """
+    plans = list(plans)
+    names = plan_labels(plans, labels)
+    series = [(n, p.history) for n, p in zip(names, plans, strict=True) if any(p.history.values())]
+    if not series:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.5, 6.0), dpi=110)
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    for k, (name, hist) in enumerate(series):
+        color = f"C{k % 10}"
+        for key, values in hist.items():
+            if not values:
+                continue
+            ax = top if key == "best" else bottom
+            ax.plot(np.arange(len(values)), values, "-" if key == "best" else "--", color=color, label=f"{name} {key}")
+    for name, p in zip(names, plans, strict=True):
+        cost = p.totals.get("cost")
+        if p.optimal and cost is not None:
+            top.axhline(cost, color="k", linestyle=":", linewidth=1, label=f"{name}: proven optimum {cost:g}")
+    top.set_ylabel("best cost")
+    top.set_title("Planner convergence (lower is better)")
+    bottom.set_ylabel("mean cost")
+    bottom.set_xlabel("iteration")
+    if all(v > 0 for _, h in series for v in h.get("mean", [])) and any(h.get("mean") for _, h in series):
+        bottom.set_yscale("log")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize="small")
+    fig.tight_layout()
+    path = Path(path)
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png")
+    return path
+
+
+def _fmt(x: Any) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, bool):
+        return "yes" if x else ""
+    if isinstance(x, float):
+        return f"{x:.4g}"
+    return str(x)
+
+
+def _matrix_blocks(title: str, m: np.ndarray, names: list[str]) -> list[Block]:
+    if len(names) <= DENSE_MATRIX_MAX_PARTS:
+        short = [str(k + 1) for k in range(len(names))]
+        rows = [[f"{k + 1} {names[k]}", *("1" if v else "." for v in row)] for k, row in enumerate(m)]
+        return [Block("h3", title), Block("table", header=["part", *short], rows=rows)]
+    pairs = [f"{names[i]} <- {names[j]}" for i, j in np.argwhere(m)]
+    return [Block("h3", title), Block("p", f"{len(pairs)} true entries (row part, column part):"), Block("list", items=pairs)]
+
+
+def build_report(
+    model: Model | None,
+    plans: Sequence[Plan],
+    *,
+    assembly: Assembly | None = None,
+    labels: list[str] | None = None,
+    dfa: Any = None,
+    convergence_png: str | None = None,
+    files: dict[str, str] | None = None,
+    notes: list[str] | None = None,
+) -> list[Block]:
+    """The report's blocks. ``files`` maps a description to a file name beside the report."""
+    plans = list(plans)
+    names_l = plan_labels(plans, labels)
+    title = (model.name if model is not None and model.name else None) or (assembly.name if assembly else "") or "assembly"
+    out: list[Block] = [Block("h1", f"Assembly plan: {title}")]
+    n = model.n if model is not None else (len(assembly.parts) if assembly is not None else len(plans[0].steps))
+    src = (model.source if model is not None else None) or (str(assembly.source) if assembly and assembly.source else None)
+    out.append(Block("p", f"{n} parts" + (f", from `{src}`" if src else "") + "."))
+    if notes:
+        out.append(Block("list", items=list(notes)))
+    if files:
+        out += [Block("h2", "Files"), Block("list", items=[f"{k}: `{v}`" for k, v in files.items()])]
+
+    out.append(Block("h2", "Plans"))
+    rows = []
+    for name, p in zip(names_l, plans, strict=True):
+        t = p.totals
+        rows.append([
+            name, p.planner, _fmt(p.feasible), {True: "proven", False: "no", None: "unknown"}[p.optimal],
+            _fmt(p.gap), _fmt(t.get("cost")), _fmt(t.get("direction_changes")), _fmt(t.get("tool_changes")),
+            _fmt(t.get("time_s", t.get("time"))), _fmt(p.elapsed_s), str(p.iterations),
+        ])
+    out.append(Block("table", header=["plan", "planner", "feasible", "optimal", "gap", "cost", "direction changes",
+                                      "tool changes", "time s", "planning s", "iterations"], rows=rows))
+    for name, p in zip(names_l, plans, strict=True):
+        out.append(Block("h2", f"Sequence: {name}"))
+        if p.message:
+            out.append(Block("p", p.message))
+        views = step_views(p, assembly, model)
+        rows = []
+        for sv in views:
+            blocked = "; ".join(f"{d}: {', '.join(b)}" for d, b in sv.blockers.items())
+            rows.append([
+                str(sv.index + 1), sv.part, sv.kind, sv.direction, sv.tool or "", sv.tool_kind or "", _fmt(sv.time_s),
+                "yes" if sv.direction_change else "", "yes" if sv.tool_change else "", blocked,
+            ])
+        out.append(Block("table", header=["step", "part", "kind", "direction", "tool", "tool kind", "time s",
+                                          "direction change", "tool change", "placed parts blocking it"], rows=rows))
+    if convergence_png:
+        out += [Block("h2", "Convergence"), Block("img", convergence_png)]
+
+    if dfa is not None or any(p.merges for p in plans):
+        out.append(Block("h2", "Design for assembly"))
+        out += _dfa_blocks(dfa, plans)
+
+    if model is not None:
+        names = model.names
+        out.append(Block("h2", "Matrices"))
+        out.append(Block("p", "Rows and columns in part order; `1` in row i, column j:"))
+        if model.liaison is not None:
+            out += _matrix_blocks("Liaison (i touches j)", model.liaison, names)
+        if model.blocks is not None:
+            for a, d in enumerate(model.directions):
+                out += _matrix_blocks(f"Blocking along {d.name} (j obstructs i moving along {d.name})", model.blocks[a], names)
+        if model.precedence is not None and model.precedence.any():
+            out += _matrix_blocks("Precedence (j must precede i)", model.precedence, names)
+        if model.tools:
+            out.append(Block("h3", "Tools and grippers"))
+            rows = []
+            for part, choices in model.tools.items():
+                for c in choices:
+                    rows.append([part, c.name, c.kind, _fmt(c.time_s), c.rule])
+            out.append(Block("table", header=["part", "tool/gripper", "kind", "time s", "rule"], rows=rows))
+        if model.findings:
+            out.append(Block("h3", "Findings"))
+            out.append(Block("list", items=[f"{f.code}: {f.message}" for f in model.findings]))
+    return out
+
+
+def _dfa_blocks(dfa: Any, plans: list[Plan]) -> list[Block]:
+    out: list[Block] = []
+    if dfa is not None:
+        data = dfa.to_dict() if hasattr(dfa, "to_dict") else dict(getattr(dfa, "__dict__", {}))
+        rows = [[k, _fmt(v) if not isinstance(v, (list, dict)) else str(v)] for k, v in data.items()
+                if not isinstance(v, (list, dict)) or len(str(v)) < 200]
+        if rows:
+            out.append(Block("table", header=["quantity", "value"], rows=rows))
+    for p in plans:
+        if p.merges:
+            out.append(Block("p", f"Merge groups for `{p.planner}` (each may become one part):"))
+            out.append(Block("list", items=[", ".join(g) for g in p.merges]))
+            break
+    return out
+
+
+def render_markdown(blocks: list[Block]) -> str:
+    lines: list[str] = []
+    for b in blocks:
+        if b.kind in ("h1", "h2", "h3"):
+            lines += ["#" * int(b.kind[1]) + " " + b.text, ""]
+        elif b.kind == "p":
+            lines += [b.text, ""]
+        elif b.kind == "list":
+            lines += [f"- {x}" for x in b.items] + [""]
+        elif b.kind == "pre":
+            lines += ["```", b.text, "```", ""]
+        elif b.kind == "img":
+            lines += [f"![convergence]({b.text})", ""]
+        elif b.kind == "table":
+            esc = [[str(c).replace("|", "\\|") for c in r] for r in b.rows]
+            lines.append("| " + " | ".join(b.header) + " |")
+            lines.append("|" + "|".join(" --- " for _ in b.header) + "|")
+            lines += ["| " + " | ".join(r) + " |" for r in esc]
+            lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _inline_html(text: str) -> str:
+    """Escape, then turn Markdown backticks and ** into code and bold."""
+    parts = html.escape(text).split("`")
+    out = "".join(f"<code>{p}</code>" if k % 2 else p for k, p in enumerate(parts))
+    bold = out.split("**")
+    return "".join(f"<b>{p}</b>" if k % 2 else p for k, p in enumerate(bold))
+
+
+def render_html(blocks: list[Block]) -> str:
+    title = next((b.text for b in blocks if b.kind == "h1"), "asmplan report")
+    body: list[str] = []
+    for b in blocks:
+        if b.kind in ("h1", "h2", "h3"):
+            body.append(f"<{b.kind}>{_inline_html(b.text)}</{b.kind}>")
+        elif b.kind == "p":
+            body.append(f"<p>{_inline_html(b.text)}</p>")
+        elif b.kind == "list":
+            body.append("<ul>" + "".join(f"<li>{_inline_html(x)}</li>" for x in b.items) + "</ul>")
+        elif b.kind == "pre":
+            body.append(f"<pre>{html.escape(b.text)}</pre>")
+        elif b.kind == "img":
+            body.append(f'<img src="{html.escape(b.text)}" alt="convergence">')
+        elif b.kind == "table":
+            head = "".join(f"<th>{html.escape(h)}</th>" for h in b.header)
+            rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in b.rows)
+            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+    style = (
+        "body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}"
+        "table{border-collapse:collapse;margin:0.5em 0 1.5em}td,th{border:1px solid #ccc;padding:2px 6px;"
+        "font-size:90%;text-align:left}th{background:#eee}code{background:#f4f4f4;padding:0 3px}"
+    )
+    return (
+        f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
+        f"<style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
+    )
+
+
+def write_report(
+    path: str | Path,
+    model: Model | None,
+    plans: Sequence[Plan],
+    *,
+    assembly: Assembly | None = None,
+    labels: list[str] | None = None,
+    dfa: Any = None,
+    convergence_png: str | None = None,
+    files: dict[str, str] | None = None,
+    notes: list[str] | None = None,
+    html_too: bool = True,
+) -> ReportFiles:
+    """Write the report to ``path`` (Markdown) and beside it ``.html``; both atomic."""
+    path = Path(path)
+    blocks = build_report(
+        model, plans, assembly=assembly, labels=labels, dfa=dfa, convergence_png=convergence_png, files=files, notes=notes
+    )
+    with atomic_path(path, suffix=".md") as tmp:
+        tmp.write_text(render_markdown(blocks), encoding="utf-8")
+    out = ReportFiles(markdown=path)
+    if html_too:
+        hpath = path.with_suffix(".html")
+        with atomic_path(hpath, suffix=".html") as tmp:
+            tmp.write_text(render_html(blocks), encoding="utf-8")
+        out.html = hpath
+    return out
