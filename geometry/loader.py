@@ -48,7 +48,7 @@ def load_assembly(
     otherwise one beside the file is used if present.
     Raises :class:`InputError` naming the file and the problem for unusable input.
     """
-    from .validate import validate
+    from .validation import validate
 
     tol = tolerances or DEFAULT_TOLERANCES
     path = Path(path)
