@@ -1,7 +1,7 @@
 """The whole pipeline as one call: CAD file in, a folder of results out.
 
 load -> extract -> select tools -> plan -> DFA -> write (model.json, plan.json,
-plans/<planner>.json, recording.rrd, animated.usda, convergence.png,
+plans/<planner>.json, dfa.json, recording.rrd, animated.usda, convergence.png,
 report.md, report.html). The folder is written atomically
 (:func:`asmplan.fileio.atomic_dir`): a run that fails leaves no folder, and an
 existing folder is replaced only by a complete one.
@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import AsmplanError, PlanningError
-from ..fileio import atomic_dir
+from ..fileio import atomic_dir, write_json
 
 if TYPE_CHECKING:
     from ..geometry.assembly import Assembly
@@ -203,19 +203,20 @@ def _plan(model: Model, options: RunOptions, stages: _Stages, warnings: list[str
     return best, plans
 
 
-def _dfa(model: Model, plan: Plan, options: RunOptions, stages: _Stages) -> Any:
+def _dfa(model: Model, plan: Plan, options: RunOptions, stages: _Stages) -> dict[int, Any] | None:
+    """Seed 001 level reduction of the chosen sequence, both cases; the chosen case's groups
+    become ``plan.merges``."""
     try:
         from ..dfa import reduce_levels
     except ImportError as err:
         stages.skip("dfa", f"DFA stage not available ({err}): no merge proposals")
         return None
 
-    def go() -> Any:
-        red = reduce_levels(model, plan.sequence, [s.direction for s in plan.steps], case=options.dfa_case)
-        groups = getattr(red, "merges", None) or getattr(red, "groups", None)
-        if groups:
-            plan.merges = [[model.names[g] if isinstance(g, int) else str(g) for g in grp] for grp in groups]
-        return red
+    def go() -> dict[int, Any]:
+        seq, dirs = plan.sequence, [s.direction or None for s in plan.steps]
+        out = {case: reduce_levels(model, seq, dirs, case=case) for case in (1, 2)}
+        plan.merges = [list(g) for g in out[options.dfa_case].groups if len(g) > 1]
+        return out
 
     return stages.run("dfa", go)
 
@@ -265,6 +266,10 @@ def run_pipeline(
             )
             warnings.extend(rec.warnings)
             files["recording"] = outdir / "recording.rrd"
+            if dfa:
+                write_json(tmp / "dfa.json", {"schema": "asmplan.dfa-levels/1", "chosen_case": options.dfa_case,
+                                              "cases": {str(c): r.to_dict() for c, r in dfa.items()}})
+                files["dfa"] = outdir / "dfa.json"
             write_animated_usd(tmp / "animated.usda", assembly, plan, model=model)
             files["animated_usd"] = outdir / "animated.usda"
             png = plot_convergence(plans, tmp / "convergence.png")

@@ -194,16 +194,26 @@ def build_report(
 
 
 def _dfa_blocks(dfa: Any, plans: list[Plan]) -> list[Block]:
+    """Level reduction per DFA case (seed 001 Tables 3-4), then the chosen merge groups."""
     out: list[Block] = []
-    if dfa is not None:
-        data = dfa.to_dict() if hasattr(dfa, "to_dict") else dict(getattr(dfa, "__dict__", {}))
-        rows = [[k, _fmt(v) if not isinstance(v, (list, dict)) else str(v)] for k, v in data.items()
-                if not isinstance(v, (list, dict)) or len(str(v)) < 200]
-        if rows:
-            out.append(Block("table", header=["quantity", "value"], rows=rows))
+    cases = dfa if isinstance(dfa, dict) else ({} if dfa is None else {"": dfa})
+    for case, red in cases.items():
+        d = red.to_dict() if hasattr(red, "to_dict") else {}
+        out.append(Block("h3", f"Level reduction, case {case}" if case != "" else "Level reduction"))
+        if "levels" in d:
+            out.append(Block("p", f"Levels {d.get('levels_before')} -> **{d['levels']}** "
+                                  f"({d.get('merges', 0)} merges; sequence `{d.get('notation', '')}`; "
+                                  f"feasible: {d.get('feasible')})."))
+        links = d.get("links") or []
+        if links:
+            out.append(Block("table", header=["first", "second", "merged", "why"], rows=[
+                [x["first"], x["second"], "yes" if x["merged"] else "no", "; ".join(x.get("reasons") or [])]
+                for x in links]))
+        if d.get("assumptions"):
+            out.append(Block("list", items=[str(a) for a in d["assumptions"]]))
     for p in plans:
         if p.merges:
-            out.append(Block("p", f"Merge groups for `{p.planner}` (each may become one part):"))
+            out.append(Block("p", f"Merge groups proposed with plan `{p.planner}` (each may become one part):"))
             out.append(Block("list", items=[", ".join(g) for g in p.merges]))
             break
     return out

@@ -1,0 +1,37 @@
+"""The run's planner choice (auto: exact when proven, else the best metaheuristic) on a small model."""
+
+from __future__ import annotations
+
+import pytest
+import viz_boxes as vb
+from asmplan.errors import PlanningError
+from asmplan.viz.pipeline import RunOptions, _plan, _Stages
+
+
+def test_auto_takes_the_proven_exact_plan_and_keeps_the_others():
+    warnings: list[str] = []
+    plan, plans = _plan(vb.model(), RunOptions(budget_s=2.0), _Stages(None), warnings)
+    assert plan.planner == "exact" and plan.optimal is True and plan.feasible
+    names = [p.planner for p in plans]
+    assert names[0] == "exact" and {"ga", "sa", "dpso", "aco"} <= set(names)
+    # no heuristic beats a proven optimum
+    assert all(p.totals["cost"] >= plan.totals["cost"] - 1e-9 for p in plans if p.feasible)
+    assert plan.sequence[0] == "base"
+
+
+def test_auto_without_comparison_runs_exact_only():
+    plan, plans = _plan(vb.model(), RunOptions(budget_s=2.0, compare=False), _Stages(None), [])
+    assert [p.planner for p in plans] == ["exact"] and plan is plans[0]
+
+
+def test_named_planner_and_unknown_planner():
+    plan, plans = _plan(vb.model(), RunOptions(planner="ga", budget_s=0.5), _Stages(None), [])
+    assert plan.planner == "ga" and plans == [plan] and plan.history["best"]
+    with pytest.raises(PlanningError, match="valid: auto, aco"):
+        _plan(vb.model(), RunOptions(planner="nope"), _Stages(None), [])
+
+
+def test_progress_reports_each_planner():
+    seen: list[tuple[str, float]] = []
+    _plan(vb.model(), RunOptions(budget_s=1.0), _Stages(lambda s, f: seen.append((s, f))), [])
+    assert ("plan: exact", 0.0) in seen and ("plan: exact", 1.0) in seen and ("plan: ga", 1.0) in seen
