@@ -188,7 +188,8 @@ def summarise_failure(ch: Check, facts: dict[str, Any], items: Sequence[Item], s
         best = max(items, key=lambda i: float(i.fields().get("gripping_force") or 0) * int(i.fields().get("fingers") or 1))
         return check(ch, facts, best, st)[1] + f" (strongest: {best.name})"
     if isinstance(ch.tool, str):
-        have = sorted({fmt(i.fields().get(ch.tool)) for i in items if not _missing(i.fields().get(ch.tool))})
+        vals = [i.fields().get(ch.tool) for i in items if not _missing(i.fields().get(ch.tool))]
+        have = list(dict.fromkeys(fmt(x) for x in sorted(vals, key=lambda x: (not isinstance(x, (int, float)), x if isinstance(x, (int, float)) else str(x)))))
         return f"{ch.name}: {ch.part} {fmt(pv)} {ch.op} {ch.tool}: not met (shop has {ch.tool} {', '.join(have) or 'none'})"
     return f"{ch.name}: {ch.part} {fmt(pv)} {ch.op} {fmt(ch.value)}: not met"
 
@@ -204,6 +205,7 @@ def fire_time_rules(rules: Sequence[TimeRule], facts: dict[str, Any], tol: float
             trace.append(f"time rule {r.name}: fired -> {fmt(r.time_s)} s ({'; '.join(why)})")
         else:
             trace.append(f"time rule {r.name}: not applicable: {why[0]}")
+    trace = _condense(trace)
     if not fired:
         return None, trace
     best = max(fired, key=lambda r: r.salience)  # max keeps the first of equals: file order
@@ -216,3 +218,35 @@ def fire_time_rules(rules: Sequence[TimeRule], facts: dict[str, Any], tol: float
 
 def applies(rule: SelectRule, facts: dict[str, Any], tol: float) -> tuple[bool, list[str]]:
     return conditions(rule.when, rule.when_any, facts, tol)
+
+
+def _condense(trace: list[str]) -> list[str]:
+    """Runs of time rules that failed for the same reason become one line."""
+    out: list[str] = []
+    run: list[str] = []
+    reason = None
+
+    def flush() -> None:
+        if len(run) > 2:
+            out.append(f"time rules {', '.join(run)}: not applicable: {reason}")
+        else:
+            out.extend(f"time rule {n}: not applicable: {reason}" for n in run)
+
+    for line in trace:
+        head, sep, why = line.partition(": not applicable: ")
+        if sep:
+            name = head.removeprefix("time rule ")
+            if why == reason:
+                run.append(name)
+                continue
+            if run:
+                flush()
+            run, reason = [name], why
+        else:
+            if run:
+                flush()
+            run, reason = [], None
+            out.append(line)
+    if run:
+        flush()
+    return out

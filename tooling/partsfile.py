@@ -66,3 +66,29 @@ def load_parts_file(path: str | Path) -> Model:
         provenance={"parts_file": str(path), **({"source": meta["source"]} if "source" in meta else {})},
         extra=extra,
     )
+
+
+def merge_attributes(model: Model, facts: Model) -> Model:
+    """A copy of ``model`` whose parts take kind, material, mass and attributes from the
+    same-named parts of ``facts`` (a parts file) where it gives them."""
+    import dataclasses
+
+    by_name = {p.name: p for p in facts.parts}
+    unknown = [n for n in by_name if n not in model.names]
+    if unknown:
+        raise InputError(facts.source, f"part(s) {', '.join(unknown)} are not in the model "
+                                       f"(its parts: {', '.join(model.names)})")
+    parts = []
+    for p in model.parts:
+        q = by_name.get(p.name)
+        if q is None:
+            parts.append(p)
+            continue
+        parts.append(dataclasses.replace(
+            p, kind=q.kind, material=q.material or p.material,
+            mass_kg=q.mass_kg if q.mass_kg is not None else p.mass_kg,
+            volume_m3=p.volume_m3 if p.volume_m3 is not None else q.volume_m3,
+            attributes={**p.attributes, **q.attributes},
+        ))
+    extra = {**model.extra, **facts.extra}
+    return dataclasses.replace(model, parts=parts, extra=extra)

@@ -192,6 +192,8 @@ def load_rules(path: str | Path | None = None) -> Rules:
         if isinstance(rho, bool) or not isinstance(rho, NUM) or rho <= 0:
             s.fail(f"[densities]: {mat} must be a positive number (kg/m^3), got {rho!r}", "densities", None, mat)
         densities[symbol(mat)] = float(rho)
+    if "densities" not in data and path != default_rules_path():
+        densities = dict(load_rules(None).densities)  # a rules file without a table uses the shipped one
     if settings.default_material not in densities:
         s.fail(f"[settings]: default_material {settings.default_material!r} has no entry in [densities]",
                "settings", None, "default_material")
