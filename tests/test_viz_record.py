@@ -118,12 +118,17 @@ def test_merge_group_shares_one_colour(recorded):
     def final_colour(label, part):
         cs = [(t["anim"], c["Mesh3D:albedo_factor"]) for t, c in rows[f"/{label}/world/parts/{part}"]
               if c.get("Mesh3D:albedo_factor") and "anim" in t]
-        return max(cs)[1]
+        return max(cs)[1][0]  # packed 0xRRGGBBAA
 
     assert final_colour("sa", "block") == final_colour("sa", "bolt")
     assert final_colour("ga", "block") != final_colour("ga", "bolt")
     # waiting parts are translucent, placed parts opaque
-    assert final_colour("ga", "side")[0] & 0xFF == 255
+    assert final_colour("ga", "side") & 0xFF == 255
+    first = min((t["anim"], c["Mesh3D:albedo_factor"]) for t, c in rows["/ga/world/parts/side"]
+                if c.get("Mesh3D:albedo_factor"))[1][0]
+    assert first & 0xFF == VizOptions().pending_alpha and first >> 8 == final_colour("ga", "side") >> 8
+    # the colour is never static (static data would override the timeline's changes)
+    assert not [c for t, c in rows["/ga/world/parts/side"] if not t and c.get("Mesh3D:albedo_factor")]
 
 
 def test_blueprint_is_in_the_file(recorded):

@@ -342,9 +342,8 @@ def _log_static(
                 vertex_positions=part.vertices.astype(np.float32),
                 triangle_indices=part.faces.astype(np.uint32),
                 vertex_normals=_vertex_normals(part.vertices, part.faces).astype(np.float32),
-                albedo_factor=[*rgb, 255],
             ),
-            static=True,
+            static=True,  # the colour is not static: static data would hide its changes on the timelines
         )
         sv = views.get(part.name)
         # Waiting parts sit at their exploded position, translucent, from the first step on.
