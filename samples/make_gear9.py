@@ -12,18 +12,23 @@ uses direction 4 = -y and 3 = +y); +z is up.
 
 Layout along y, in mm (design units; files are written in metres)::
 
-    y: -32    -28  -15 -14 -10  0    12       32   44     59  64     77    82
-       |thread| nut 9|d6|  |collar| b2 | gear 3 | b4 | gear 5|d7| nut 8 |thread|
+    y: -32    -28  -15 -14 -10  0    12       32   44     59 60 64 65     78   83
+       |thread| nut 9|d6|  |collar| b2 | gear 3 | b4 | gear 5| |d7| | nut 8 |thread|
 
 - The shaft has a central collar (d 30) whose two faces are the shoulders:
   bearing 2 is pressed against its +y face, disc 6 against its -y face.
-  Journals are d 20 (zero clearance with every bore), the ends are M16 threads
-  modelled at their major diameter (d 16; the nut bores are d 16 too).
-- On the +y side bearing 2, gear 3, bearing 4, gear 5 and disc 7 are stacked
-  face to face and clamped by nut 8: each slides on from the +y end, so each
-  goes in along -y (Table 2's direction 4), and each blocks the next one's
-  removal. Disc 7 overhangs the end of the journal by 1 mm so that nut 8
-  clamps the disc rather than the shaft step.
+  Journals are d 20 (zero clearance with every bore), a d 18 step carries
+  disc 7, the ends are M16 threads modelled at their major diameter (d 16;
+  the nut bores are d 16 too).
+- On the +y side bearing 2, gear 3, bearing 4 and gear 5 are stacked face to
+  face; disc 7 sits on the d 18 step against its shoulder, clamped by nut 8.
+  Each slides on from the +y end, so each goes in along -y (Table 2's
+  direction 4), and each blocks the next one's removal. Disc 7 overhangs the
+  end of its step by 1 mm so that nut 8 clamps the disc, not the shaft.
+- Gear 5 floats 1 mm short of disc 7: seed 001 Table 3 lists exactly the
+  sequences in which (2-3) and (4-5) merge, so in the paper's liaison gear 5
+  and disc 7 do not touch (were they touching, rows 2 and 6 of Table 2 would
+  merge (5-7) and reach 6 levels too).
 - On the -y side disc 6 and nut 9 slide on from the -y end: +y (direction 3).
 
 This matches the insertion directions of the dominant pattern of Table 2
@@ -53,9 +58,11 @@ MM = 0.001  # metres per design unit
 THREAD_LO = (-32.0, -14.0)
 JOURNAL_LO = (-14.0, -10.0)
 COLLAR = (-10.0, 0.0)
-JOURNAL_HI = (0.0, 63.0)
-THREAD_HI = (63.0, 82.0)
+JOURNAL_HI = (0.0, 60.0)
+STEP_HI = (60.0, 64.0)
+THREAD_HI = (64.0, 83.0)
 R_JOURNAL = 10.0
+R_STEP = 9.0
 R_COLLAR = 15.0
 R_THREAD = 8.0
 CHAMFER = 1.0
@@ -198,6 +205,8 @@ def shaft():
         (R_COLLAR, COLLAR[1]),
         (R_JOURNAL, JOURNAL_HI[0]),
         (R_JOURNAL, JOURNAL_HI[1]),
+        (R_STEP, STEP_HI[0]),
+        (R_STEP, STEP_HI[1]),
         (R_THREAD, THREAD_HI[0]),
         (R_THREAD, THREAD_HI[1] - c),
         (R_THREAD - c, THREAD_HI[1]),
@@ -228,8 +237,8 @@ def gear(y0: float, width: float, teeth: int, module: float = 2.0, holes: int = 
     return g
 
 
-def disc(y0: float, thickness: float = 5.0, r_out: float = 35.0):
-    d = tube(R_JOURNAL, r_out, y0, y0 + thickness)
+def disc(y0: float, thickness: float = 5.0, r_out: float = 35.0, r_bore: float = R_JOURNAL):
+    d = tube(r_bore, r_out, y0, y0 + thickness)
     return d - ring_of_holes(6, 25.0, 4.0, y0, y0 + thickness, phase=np.pi / 6)
 
 
@@ -264,8 +273,8 @@ def build() -> list[Design]:
         Design("gear_5", 5, gear(44.0, 15.0, 38, holes=5), "steel_42CrMo4",
                extra={"teeth": 38, "module_mm": 2.0}),
         Design("disc_6", 6, disc(-15.0), "aluminium_6061"),
-        Design("disc_7", 7, disc(59.0), "aluminium_6061"),
-        Design("nut_8", 8, hex_nut(64.0), "steel_class8", kind="fastener",
+        Design("disc_7", 7, disc(60.0, r_bore=R_STEP), "aluminium_6061"),
+        Design("nut_8", 8, hex_nut(65.0), "steel_class8", kind="fastener",
                extra={"fastener": {"type": "nut", "specification": "M16", "head_type": "hex",
                                    "head_size_1": 24.0}}),
         Design("nut_9", 9, hex_nut(-28.0), "steel_class8", kind="fastener",

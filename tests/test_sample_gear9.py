@@ -19,10 +19,12 @@ SAMPLE = ROOT / "samples" / "gear9"
 NAMES = ["shaft_1", "bearing_2", "gear_3", "bearing_4", "gear_5", "disc_6", "disc_7", "nut_8", "nut_9"]
 
 # Seed 001 Fig. 1 liaison as designed: every part sits on the shaft; the +y stack
-# 2-3-4-5-7 is clamped by nut 8; disc 6 is clamped against the collar by nut 9.
+# 2-3-4-5 sits against the collar, disc 7 on its own step clamped by nut 8 (gear 5
+# floats 1 mm short of it: Table 3 implies 5 and 7 do not touch); disc 6 is clamped
+# against the collar by nut 9.
 EXPECTED_CONTACTS = {
     (1, k) for k in range(2, 10)
-} | {(2, 3), (3, 4), (4, 5), (5, 7), (7, 8), (6, 9)}
+} | {(2, 3), (3, 4), (4, 5), (7, 8), (6, 9)}
 
 # Seed 001 Table 2's dominant pattern: 4 = -y for parts 2, 3, 4, 5, 7, 8 and 3 = +y for 6, 9
 INSERTION = {2: "-y", 3: "-y", 4: "-y", 5: "-y", 6: "+y", 7: "-y", 8: "-y", 9: "+y"}
@@ -75,10 +77,10 @@ def test_parts_are_watertight_solids_with_positive_volume(gear9):
 def test_sizes_in_metres(gear9):
     asm = gear9.assembly()
     lo, hi = asm.bounds
-    # shaft 114 mm long along y, largest gear tip diameter 80 mm
-    np.testing.assert_allclose(hi - lo, [0.080, 0.114, 0.080], atol=5e-4)  # tips off-axis
-    assert hi[1] - lo[1] == pytest.approx(0.114, abs=1e-12)
-    np.testing.assert_allclose(asm.part("shaft_1").bounds[:, 1], [-0.032, 0.082])
+    # shaft 115 mm long along y, largest gear tip diameter 80 mm
+    np.testing.assert_allclose(hi - lo, [0.080, 0.115, 0.080], atol=5e-4)  # tips off-axis
+    assert hi[1] - lo[1] == pytest.approx(0.115, abs=1e-12)
+    np.testing.assert_allclose(asm.part("shaft_1").bounds[:, 1], [-0.032, 0.083])
 
 
 def test_expected_contacts_hold_and_nothing_else_touches(designs):
@@ -103,7 +105,9 @@ def test_bores_coincide_with_the_journal(gear9, designs):
     shaft_xz = {(x, z) for x, _, z in shaft_v}
     for d in designs[1:]:
         v, _ = gear9.to_arrays(d.solid)
-        radius = gear9.R_THREAD if d.kind == "fastener" else gear9.R_JOURNAL
+        radius = {"nut_8": gear9.R_THREAD, "nut_9": gear9.R_THREAD, "disc_7": gear9.R_STEP}.get(
+            d.name, gear9.R_JOURNAL
+        )
         bore = v[np.abs(np.hypot(v[:, 0], v[:, 2]) - radius * gear9.MM) < 1e-9]
         assert len(bore) >= 2 * gear9.SEGMENTS, d.name
         assert all((x, z) in shaft_xz for x, _, z in bore), d.name
