@@ -26,7 +26,7 @@ added) backs up and tries its next choice (the colony never builds an
 infeasible sequence when a feasible one exists within the search bound).
 
 The paper gives no values; defaults are Dorigo's Ant System ones (alpha 1,
-beta 2, rho 0.1, Q 1, tau0 1) with 20 ants, 40 iterations and one elite ant.
+beta 2, rho 0.1, Q 1, tau0 1) with 10 ants, 40 iterations and one elite ant.
 """
 
 from __future__ import annotations
@@ -51,6 +51,21 @@ def step_weights(objective: Objective) -> tuple[float, float, float, float]:
     )
 
 
+def choice_weights(tau: np.ndarray, d: np.ndarray, alpha: float, beta: float) -> np.ndarray:
+    """Eq. 1's numerators ``tau^alpha * eta^beta`` with ``eta = 1 / (1 + d)``."""
+    return np.maximum(tau**alpha * (1.0 / (1.0 + d)) ** beta, 1e-300)
+
+
+def draw_order(weights: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Indices in the order of a draw without replacement proportional to ``weights``.
+
+    Keys ``log(u) / w`` (Efraimidis and Spirakis): the first index has
+    probability ``w / sum(w)`` (eq. 1), and each later one likewise among the rest.
+    """
+    keys = np.log(rng.random(len(weights))) / weights
+    return np.argsort(-keys, kind="stable")
+
+
 @register("aco")
 class AntColony(IterativePlanner):
     """Seed 003's ACO: pheromone^alpha x heuristic^beta over feasible next parts."""
@@ -58,7 +73,7 @@ class AntColony(IterativePlanner):
     name: ClassVar[str] = "aco"
     iterations_param: ClassVar[str] = "iterations"
     defaults: ClassVar[dict[str, Any]] = {
-        "ants": 20,
+        "ants": 10,
         "iterations": 40,
         "alpha": 1.0,
         "beta": 2.0,
@@ -91,7 +106,7 @@ class AntColony(IterativePlanner):
     def colony(self, run: Run) -> list[Scored]:
         out = []
         for _ in range(max(1, int(run.params["ants"]))):
-            seq = construct(run.problem, self._ant_order(run), max_nodes=self._max_nodes(run))
+            seq = construct(run.problem, self._ant_order(run), self._max_nodes(run), run.frontier)
             if seq is None:  # no feasible sequence within the bound: a random one, penalised
                 seq = [int(x) for x in run.rng.permutation(run.problem.n)]
             out.append(self.candidate(run, seq))
@@ -146,10 +161,8 @@ class AntColony(IterativePlanner):
             if self.sv is not None and L:
                 cost -= self.w_stab * self.sv[np.ix_(parts, seq)].sum(axis=1)
                 cost -= min(0.0, float(cost.min()))  # keep 1 + d >= 1
-            weight = tau[prev, parts] ** alpha * (1.0 / (1.0 + cost)) ** beta
-            weight = np.maximum(weight, 1e-300)
-            keys = np.log(rng.random(len(parts))) / weight
-            return [parts[k] for k in np.argsort(-keys, kind="stable")]
+            weight = choice_weights(tau[prev, parts], cost, alpha, beta)
+            return [parts[k] for k in draw_order(weight, rng)]
 
         return order
 

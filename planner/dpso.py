@@ -63,6 +63,11 @@ def keep(swaps: list[Swap], prob: float, rng: np.random.Generator) -> list[Swap]
     return [s for s, m in zip(swaps, mask, strict=True) if m]
 
 
+def pull_weights(g_t: float, improved: bool = True) -> tuple[float, float]:
+    """(own-best pull, global-best pull) at progress ``G_t = t/N``: (G_t, 1 - G_t), or (1, 1)."""
+    return (g_t, 1.0 - g_t) if improved else (1.0, 1.0)
+
+
 @register("dpso")
 class DiscretePSO(IterativePlanner):
     """Seed 002's DPSO: swap-sequence velocities, pull shifting with G_t = t/N."""
@@ -95,7 +100,7 @@ class DiscretePSO(IterativePlanner):
         vmax = int(p["max_velocity"]) or n
         # G_t = t/N, t = 1..N; under a time budget, the share of the time spent
         g_t = max((run.iteration + 1) / max(1, run.max_iterations), run.progress())
-        w_p, w_g = (g_t, 1.0 - g_t) if p["improved"] else (1.0, 1.0)
+        w_p, w_g = pull_weights(g_t, bool(p["improved"]))
         out: list[Scored] = []
         for k, x in enumerate(self.x):
             r1, r2 = rng.random(2)

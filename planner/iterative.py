@@ -165,7 +165,9 @@ class Frontier:
         return dict(sorted(out.items()))
 
 
-def construct(problem: Problem, order: OrderFn, max_nodes: int | None = None) -> list[int] | None:
+def construct(
+    problem: Problem, order: OrderFn, max_nodes: int | None = None, frontier: Frontier | None = None
+) -> list[int] | None:
     """A feasible sequence by depth-first search, trying moves in ``order``'s order.
 
     Backtracks out of dead ends (a placed set from which no part can be added)
@@ -174,7 +176,7 @@ def construct(problem: Problem, order: OrderFn, max_nodes: int | None = None) ->
     """
     n = problem.n
     full = (1 << n) - 1
-    frontier = Frontier(problem)
+    frontier = frontier if frontier is not None else Frontier(problem)
     dead: set[int] = set()
     seq: list[int] = []
     placed = 0
@@ -225,19 +227,23 @@ def priority_order(sequence: Sequence[int]) -> OrderFn:
     return order
 
 
-def random_feasible(problem: Problem, rng: np.random.Generator, max_nodes: int | None = None) -> list[int] | None:
+def random_feasible(
+    problem: Problem, rng: np.random.Generator, max_nodes: int | None = None, frontier: Frontier | None = None
+) -> list[int] | None:
     """A random feasible sequence: each next part drawn uniformly among the feasible ones."""
-    return construct(problem, random_order(rng), max_nodes)
+    return construct(problem, random_order(rng), max_nodes, frontier)
 
 
-def repair(problem: Problem, sequence: Sequence[int], max_nodes: int | None = None) -> list[int] | None:
+def repair(
+    problem: Problem, sequence: Sequence[int], max_nodes: int | None = None, frontier: Frontier | None = None
+) -> list[int] | None:
     """The feasible sequence closest in order to ``sequence``.
 
     Places, at every step, the earliest part of ``sequence`` that can be added
     now (a feasible sequence comes back unchanged), backtracking only out of
     dead ends.
     """
-    return construct(problem, priority_order(sequence), max_nodes)
+    return construct(problem, priority_order(sequence), max_nodes, frontier)
 
 
 def random_permutation(n: int, rng: np.random.Generator) -> list[int]:
@@ -300,6 +306,7 @@ class Run:
     params: dict[str, Any]
     score: Scorer
     max_iterations: int
+    frontier: Frontier | None = None
     started: float = field(default_factory=time.perf_counter)
     iteration: int = 0
     best: Scored | None = None
@@ -402,13 +409,13 @@ class IterativePlanner(Planner):
     # -- shared helpers ---------------------------------------------------
     def initial_sequence(self, run: Run) -> list[int]:
         """A random feasible sequence (a random permutation if none can be built)."""
-        seq = random_feasible(run.problem, run.rng, max_nodes=self._max_nodes(run))
+        seq = random_feasible(run.problem, run.rng, self._max_nodes(run), run.frontier)
         return seq if seq is not None else random_permutation(run.problem.n, run.rng)
 
     def candidate(self, run: Run, sequence: Sequence[int]) -> Scored:
         """Score a candidate, repairing it first when the ``repair`` parameter is on."""
         if run.params.get("repair") and not run.problem.is_feasible(list(sequence)):
-            fixed = repair(run.problem, sequence, max_nodes=self._max_nodes(run))
+            fixed = repair(run.problem, sequence, self._max_nodes(run), run.frontier)
             if fixed is not None:
                 sequence = fixed
         return run.score(sequence)
@@ -430,7 +437,7 @@ class IterativePlanner(Planner):
         rng = rng if rng is not None else np.random.default_rng()
         params = dict(self.params)
         max_it = self.max_iterations(budget, params)
-        run = Run(problem, objective, budget, rng, params, Scorer(problem, objective), max_it)
+        run = Run(problem, objective, budget, rng, params, Scorer(problem, objective), max_it, Frontier(problem))
         initial = self.setup(run)
         if not initial:
             raise PlanningError(f"{self.name}: setup produced no initial solution")

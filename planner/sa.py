@@ -54,6 +54,12 @@ def neighbour(seq: tuple[int, ...], move: str, rng: np.random.Generator) -> list
     return out
 
 
+def acceptance(fp: float, fq: float, temperature: float) -> float:
+    """Probability that Q (cost fq) replaces P (cost fp): ``t = e^x``, ``x = (fp - fq)/T``, at most 1."""
+    x = (fp - fq) / temperature  # eq. 2
+    return 1.0 if x >= 0 else math.exp(x)  # eq. 1
+
+
 @register("sa")
 class SimulatedAnnealing(IterativePlanner):
     """Seed 001's SA: Metropolis acceptance e^((fp - fq)/T), geometric cooling."""
@@ -121,8 +127,8 @@ class SimulatedAnnealing(IterativePlanner):
             q = self.candidate(run, neighbour(self.current.sequence, p["move"], rng))
             met.append(q)
             self._collect(run, q)
-            x = (self.current.cost - q.cost) / T  # eq. 2, fp - fq
-            if x >= 0 or rng.random() < math.exp(x):  # eq. 1, t = e^x
+            t = acceptance(self.current.cost, q.cost, T)
+            if t >= 1.0 or rng.random() < t:
                 self.current = q
             run.offer([q])
         if run.max_iterations >= UNLIMITED:

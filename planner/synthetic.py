@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model import Model, PartInfo, ToolChoice
+from ..model import Model, PartInfo, Resource, ToolChoice, axis_directions
 
 GRIPPERS = ("2_finger_parallel", "2_finger_adaptive", "3_finger_adaptive")
 TOOLS = ("slotted_screwdriver", "phillips_screwdriver", "allen_key", "open_end_wrench", "hammer", "press")
@@ -86,4 +86,47 @@ def random_model(
         task_times_s=times or None,
         name=f"random{n}_s{seed}",
         source="asmplan.planner.synthetic.random_model",
+    )
+
+
+def random_blocked_model(n: int, seed: int | None = 0, with_resources: bool = True) -> Model:
+    """A small random model with blocking, liaison, support and seed 002 resources.
+
+    Random blocking pairs (so it may have no feasible sequence: check), a
+    liaison tree, random support, one gripper per part, and (n > 3) an
+    auxiliary resource of part 0 that obstructs the last part along -z and a
+    grasp resource of part 1 that part 2 blocks.
+    """
+    rng = np.random.default_rng(seed)
+    dirs = axis_directions()
+    blocks = np.zeros((6, n, n), dtype=bool)
+    for i in range(n):
+        for j in range(n):
+            if i != j and rng.random() < 0.25:
+                a = int(rng.integers(0, 3)) * 2  # +x, +y or +z
+                blocks[a, i, j] = True
+    for a in (1, 3, 5):  # the opposite direction is the transpose
+        blocks[a] = blocks[a - 1].T
+    names = [f"q{k}" for k in range(n)]
+    tools = {nm: [ToolChoice(["g1", "g2", "g3"][int(rng.integers(0, 3))], "gripper")] for nm in names}
+    liaison = np.zeros((n, n), dtype=bool)
+    for i in range(1, n):
+        j = int(rng.integers(0, i))
+        liaison[i, j] = liaison[j, i] = True
+    support = (rng.random((n, n)) < 0.3).astype(np.int8)
+    np.fill_diagonal(support, 0)
+    resources = []
+    if with_resources and n > 3:
+        resources.append(Resource("at0", "auxiliary", 0, obstructs={"-z": [n - 1]}))
+        resources.append(Resource("t1", "grasp", 1, blocked_by={"+z": [2]}))
+    return Model(
+        parts=[PartInfo(nm) for nm in names],
+        directions=dirs,
+        blocks=blocks,
+        liaison=liaison,
+        support=support,
+        tools=tools,
+        resources=resources,
+        base_part=names[0],
+        name=f"blocked{n}_s{seed}",
     )

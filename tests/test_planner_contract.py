@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from asmplan.errors import InfeasibleError
-from asmplan.model import Model, PartInfo, Resource, ToolChoice, axis_directions
+from asmplan.model import Model, PartInfo
 from asmplan.planner import Budget, Objective, Problem, evaluate, load_planners, solve
 from asmplan.planner.counting import count_feasible
-from asmplan.planner.synthetic import random_model
+from asmplan.planner.synthetic import random_blocked_model, random_model
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -35,46 +35,9 @@ SMALL = {
 }
 
 
-def blocked_model(n: int, seed: int, with_resources: bool = True) -> Model:
-    """Parts on a line, each blocking its neighbours along x; random extras; a resource."""
-    rng = np.random.default_rng(seed)
-    dirs = axis_directions()
-    blocks = np.zeros((6, n, n), dtype=bool)
-    for i in range(n):
-        for j in range(n):
-            if i != j and rng.random() < 0.25:
-                a = int(rng.integers(0, 3)) * 2  # +x, +y or +z
-                blocks[a, i, j] = True
-    for a in (1, 3, 5):  # the opposite direction is the transpose
-        blocks[a] = blocks[a - 1].T
-    names = [f"q{k}" for k in range(n)]
-    tools = {nm: [ToolChoice(["g1", "g2", "g3"][int(rng.integers(0, 3))], "gripper")] for nm in names}
-    liaison = np.zeros((n, n), dtype=bool)
-    for i in range(1, n):
-        j = int(rng.integers(0, i))
-        liaison[i, j] = liaison[j, i] = True
-    support = (rng.random((n, n)) < 0.3).astype(np.int8)
-    np.fill_diagonal(support, 0)
-    resources = []
-    if with_resources and n > 3:
-        resources.append(Resource("at0", "auxiliary", 0, obstructs={"-z": [n - 1]}))
-        resources.append(Resource("t1", "grasp", 1, blocked_by={"+z": [2]}))
-    return Model(
-        parts=[PartInfo(nm) for nm in names],
-        directions=dirs,
-        blocks=blocks,
-        liaison=liaison,
-        support=support,
-        tools=tools,
-        resources=resources,
-        base_part=names[0],
-        name=f"blocked{n}_s{seed}",
-    )
-
-
 def _feasible_blocked(n: int, start: int) -> Model:
     for seed in range(start, start + 200):
-        m = blocked_model(n, seed)
+        m = random_blocked_model(n, seed)
         if count_feasible(Problem.from_model(m)) > 0:
             return m
     raise AssertionError("no feasible blocked model generated")

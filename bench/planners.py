@@ -1,0 +1,195 @@
+"""Every planner against the exact optimum: optimality gap, share of optimal runs, time.
+
+Problems: every ``samples/*/model.json`` (each under its paper's objective
+form: seed 000's eq. 1 for the motor drive, seed 003's time for the gearbox
+tasks, the weighted count of direction and tool changes otherwise), the gear9
+geometry when extraction is available, and generated problems of 12, 30, 60,
+120 and 200 parts (:func:`asmplan.planner.synthetic.random_model`).
+
+The reference is the exact planner's proven optimum where it finishes within
+``--exact-s``; otherwise the best cost known (the best of the exact planner's
+incumbent and every run of every heuristic), marked ``best known``.
+
+Each metaheuristic runs ``--seeds`` times in two configurations:
+
+- ``default``: the paper's operators and the default budget (what
+  ``asmplan plan --planner X`` does);
+- ``timed``: a time budget of ``--timed-s`` seconds (the run uses it all),
+  with ``repair=true`` for GA, SA and DPSO, on the generated problems of
+  ``--timed-from`` (120) parts and more, ``--timed-seeds`` (3) seeds.
+
+Prints one table and writes ``bench/results/planners.csv``; the gap is
+``(cost - reference) / max(|reference|, 1)``. Times are medians of the runs.
+
+Usage::
+
+    .venv/bin/python bench/planners.py                 # everything (several minutes)
+    .venv/bin/python bench/planners.py --quick         # samples and 12/30 parts, 3 seeds
+    .venv/bin/python bench/planners.py --sizes 200 --timed-s 30 --seeds 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+HEURISTICS = ("ga", "sa", "dpso", "aco")
+SAMPLE_FORMS = {"motor_drive": "seed000", "gearbox_tasks": "time"}
+
+
+@dataclass
+class Case:
+    name: str
+    problem: object
+    objective: object
+    generated: bool
+
+
+def sample_cases(with_gear9: bool) -> list[Case]:
+    from asmplan.model import Model
+    from asmplan.planner import Objective, Problem
+
+    out = []
+    for path in sorted((ROOT / "samples").glob("*/model.json")):
+        name = path.parent.name
+        form = SAMPLE_FORMS.get(name, "weighted")
+        out.append(Case(f"{name} ({form})", Problem.from_model(Model.load(path)), Objective(form=form), False))
+    gear = ROOT / "samples" / "gear9" / "gear9.usda"
+    if with_gear9 and gear.exists() and not (ROOT / "samples" / "gear9" / "model.json").exists():
+        try:
+            from asmplan.extraction import extract
+            from asmplan.geometry import load_assembly
+
+            model = extract(load_assembly(gear))
+            out.append(Case("gear9 (extracted, weighted)", Problem.from_model(model), Objective(), False))
+        except Exception as err:  # noqa: BLE001 - a bench should report, not stop
+            print(f"gear9 skipped: {type(err).__name__}: {err}", file=sys.stderr)
+    return out
+
+
+def generated_cases(sizes: list[int]) -> list[Case]:
+    from asmplan.planner import Objective, Problem
+    from asmplan.planner.synthetic import random_model
+
+    return [Case(f"generated {n}", Problem.from_model(random_model(n, seed=1)), Objective(), True) for n in sizes]
+
+
+@dataclass
+class Row:
+    problem: str
+    n: int
+    planner: str
+    config: str
+    reference: float
+    proven: bool
+    runs: int
+    feasible: int
+    optimal: int
+    mean_gap: float
+    max_gap: float
+    median_s: float
+    best_cost: float
+
+
+def run_case(case: Case, args: argparse.Namespace) -> list[Row]:
+    from asmplan.errors import InfeasibleError
+    from asmplan.planner import Budget, solve
+
+    p, obj = case.problem, case.objective
+    t = time.perf_counter()
+    try:
+        ex = solve(p, obj, "exact", budget=Budget(time_s=args.exact_s))
+        ex_cost, proven = ex.evaluation.cost, bool(ex.optimal)
+    except InfeasibleError as err:
+        print(f"{case.name}: exact planner stopped without a sequence: {err}", file=sys.stderr)
+        ex_cost, proven = float("inf"), False
+    ex_s = time.perf_counter() - t
+
+    configs = [("default", {}, None)]
+    if case.generated and p.n >= args.timed_from and args.timed_s > 0:
+        configs.append(("timed", {"repair": True}, args.timed_s))
+    runs: dict[tuple[str, str], list[tuple[float, bool, float]]] = {}
+    for planner in HEURISTICS:
+        for cname, params, time_s in configs:
+            prm = {} if planner == "aco" else dict(params)  # the ants build feasible sequences
+            out = []
+            for seed in range(args.seeds if time_s is None else args.timed_seeds):
+                t = time.perf_counter()
+                r = solve(p, obj, planner, seed=seed, params=prm, budget=Budget(time_s=time_s))
+                out.append((r.evaluation.cost, r.evaluation.feasible, time.perf_counter() - t))
+            runs[(planner, cname)] = out
+            print(f"  {case.name:<28} {planner:<5} {cname:<8} best {min(c for c, _, _ in out):g}", file=sys.stderr)
+
+    ref = ex_cost
+    if not proven:
+        ref = min([ex_cost] + [c for rs in runs.values() for c, f, _ in rs if f])
+    rows = [Row(case.name, p.n, "exact", "default", ref, proven, 1, int(ex_cost < float("inf")),
+                int(abs(ex_cost - ref) < 1e-9), gap(ex_cost, ref), gap(ex_cost, ref), ex_s, ex_cost)]
+    for (planner, cname), out in runs.items():
+        gaps = [gap(c, ref) if f else float("inf") for c, f, _ in out]
+        rows.append(
+            Row(case.name, p.n, planner, cname, ref, proven, len(out), sum(f for _, f, _ in out),
+                sum(g < 1e-9 for g in gaps), statistics.fmean(gaps), max(gaps),
+                statistics.median(s for _, _, s in out), min(c for c, _, _ in out))
+        )
+    return rows
+
+
+def gap(cost: float, ref: float) -> float:
+    return (cost - ref) / max(abs(ref), 1.0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--sizes", type=int, nargs="*", default=[12, 30, 60, 120, 200])
+    ap.add_argument("--exact-s", type=float, default=20.0, help="time budget of the exact planner")
+    ap.add_argument("--timed-s", type=float, default=30.0, help="time budget of the 'timed' runs (0: none)")
+    ap.add_argument("--timed-seeds", type=int, default=3, help="seeds of the 'timed' runs")
+    ap.add_argument("--timed-from", type=int, default=120, help="smallest generated size with 'timed' runs")
+    ap.add_argument("--no-gear9", action="store_true", help="skip extracting the gear9 geometry")
+    ap.add_argument("--quick", action="store_true", help="samples and 12/30 parts, 3 seeds")
+    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "planners.csv")
+    args = ap.parse_args()
+    if args.quick:
+        args.seeds, args.sizes, args.timed_s = 3, [12, 30], 0.0
+
+    cases = sample_cases(not args.no_gear9) + generated_cases(args.sizes)
+    rows: list[Row] = []
+    for case in cases:
+        rows += run_case(case, args)
+
+    head = ["problem", "n", "planner", "config", "reference", "runs", "feasible", "optimal", "mean gap", "max gap", "median s"]
+    lines = [head]
+    for r in rows:
+        lines.append([
+            r.problem, str(r.n), r.planner, r.config,
+            f"{r.reference:g}" + ("" if r.proven else " (best known)"),
+            str(r.runs), f"{r.feasible}/{r.runs}", f"{r.optimal}/{r.runs}",
+            f"{100 * r.mean_gap:.2f}%", f"{100 * r.max_gap:.2f}%", f"{r.median_s:.3f}",
+        ])
+    widths = [max(len(x[k]) for x in lines) for k in range(len(head))]
+    for k, line in enumerate(lines):
+        print("  ".join(c.ljust(w) for c, w in zip(line, widths, strict=True)))
+        if k == 0:
+            print("  ".join("-" * w for w in widths))
+
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with args.out.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["problem", "n", "planner", "config", "reference", "proven", "runs", "feasible",
+                    "optimal", "mean_gap", "max_gap", "median_s", "best_cost"])
+        for r in rows:
+            w.writerow([r.problem, r.n, r.planner, r.config, r.reference, r.proven, r.runs, r.feasible,
+                        r.optimal, r.mean_gap, r.max_gap, r.median_s, r.best_cost])
+    print(f"\nwrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
