@@ -50,10 +50,31 @@ def merge_vertices(vertices: np.ndarray, faces: np.ndarray, merge_m: float) -> t
         return vertices, faces
     used = np.unique(faces.reshape(-1)) if len(faces) else np.zeros(0, dtype=np.int64)
     keys = np.round(vertices[used] / merge_m).astype(np.int64)
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    first, inverse = unique_rows(keys)
     remap = np.full(len(vertices), -1, dtype=np.int64)
-    remap[used] = inverse.reshape(-1)
+    remap[used] = inverse
     return vertices[used[first]], remap[faces]
+
+
+def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unique rows of an (n, k) int array: (index of each group's first row, (n,) group of each row).
+
+    Groups are numbered in sorted row order, like ``np.unique(axis=0)``, which is
+    many times slower (it sorts a structured view).
+    """
+    if len(rows) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    order = np.lexsort(rows.T[::-1])
+    s = rows[order]
+    new = np.empty(len(s), dtype=bool)
+    new[0] = True
+    new[1:] = (s[1:] != s[:-1]).any(axis=1)
+    group_sorted = np.cumsum(new) - 1
+    inverse = np.empty(len(rows), dtype=np.int64)
+    inverse[order] = group_sorted
+    # lexsort is stable, so the first sorted row of a group is its first occurrence
+    first = order[new]
+    return first, inverse
 
 
 def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -82,10 +103,10 @@ def edge_counts(faces: np.ndarray) -> tuple[int, int]:
     """
     if len(faces) == 0:
         return 0, 0
-    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
     undirected = np.sort(directed, axis=1)
-    _, inv, counts = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.reshape(-1)
+    n = int(faces.max()) + 1
+    _, inv, counts = np.unique(undirected[:, 0] * n + undirected[:, 1], return_inverse=True, return_counts=True)
     # +1 for a < b direction, -1 for b < a: a well-wound shared edge sums to 0
     sign = np.where(directed[:, 0] < directed[:, 1], 1, -1)
     balance = np.bincount(inv, weights=sign, minlength=len(counts))
@@ -111,7 +132,7 @@ def clean_mesh(
         rep.degenerate_faces = int(repeated.sum())
     if len(f):
         # same triangle twice with the same winding: a duplicated sheet, keep one
-        _, first = np.unique(_canonical(f), axis=0, return_index=True)
+        first, _ = unique_rows(_canonical(f))
         keep = np.zeros(len(f), dtype=bool)
         keep[np.sort(first)] = True
         rep.duplicate_faces = int((~keep).sum())

@@ -63,8 +63,8 @@ def validate(assembly: Assembly, tolerances: GeometryTolerances | None = None) -
     for name, n in Counter(assembly.names).items():
         if n > 1:
             out.append(Finding("duplicate_name", f"{n} parts are called {name!r}", (name,), float(n)))
-    for p in assembly.parts:
-        s = part_stats(p, tol)
+    stats = [part_stats(p, tol) for p in assembly.parts]
+    for p, s in zip(assembly.parts, stats, strict=True):
         if not s.watertight:
             out.append(Finding(
                 "not_watertight",
@@ -80,7 +80,7 @@ def validate(assembly: Assembly, tolerances: GeometryTolerances | None = None) -
         diag = float(np.linalg.norm(np.ptp(p.vertices, axis=0))) if len(p.vertices) else 0.0
         if abs(s.volume_m3) <= tol.zero_volume_rel * diag**3:
             out.append(Finding("zero_volume", f"{p.name}: encloses no volume (a sheet or a curve?)", (p.name,), s.volume_m3))
-    for ov in find_interpenetrations(assembly, tol):
+    for ov in _interpenetrations(assembly, tol, stats):
         a, b = assembly.parts[ov.i].name, assembly.parts[ov.j].name
         out.append(Finding(
             "interpenetration",
@@ -99,6 +99,10 @@ def find_interpenetrations(assembly: Assembly, tolerances: GeometryTolerances | 
     their holes; ``fraction`` is V over the smaller part's volume.
     """
     tol = tolerances or DEFAULT_TOLERANCES
+    return _interpenetrations(assembly, tol, None)
+
+
+def _interpenetrations(assembly: Assembly, tol: GeometryTolerances, stats: list[PartStats] | None) -> list[Overlap]:
     parts = assembly.parts
     n = len(parts)
     if n < 2:
@@ -110,25 +114,24 @@ def find_interpenetrations(assembly: Assembly, tolerances: GeometryTolerances | 
     cand = np.argwhere(np.triu(overlap.all(axis=2), k=1))
     if len(cand) == 0:
         return []
-    stats = {}
+    known: dict[int, PartStats] = dict(enumerate(stats)) if stats is not None else {}
     solids: dict[int, object] = {}
+    # one common origin near the parts keeps the (double precision) booleans well conditioned
+    centre = 0.5 * (lo.min(axis=0) + hi.max(axis=0))
     out: list[Overlap] = []
     for i, j in cand:
         i, j = int(i), int(j)
         for k in (i, j):
-            if k not in stats:
-                stats[k] = part_stats(parts[k], tol)
-        if not (stats[i].watertight and stats[j].watertight):
-            continue
-        # the pair's shared box centre as origin keeps the boolean well conditioned
-        centre = 0.5 * (np.maximum(lo[i], lo[j]) + np.minimum(hi[i], hi[j]))
-        a = _solid(parts[i], centre, solids, (i, j))
-        b = _solid(parts[j], centre, solids, (j, i))
+            if k not in known:
+                known[k] = part_stats(parts[k], tol)
+            if k not in solids:
+                solids[k] = _solid(parts[k], centre) if known[k].watertight else None
+        a, b = solids[i], solids[j]
         if a is None or b is None:
             continue
         inter = a ^ b
         vol = float(inter.volume())
-        smaller = min(abs(stats[i].volume_m3), abs(stats[j].volume_m3))
+        smaller = min(abs(known[i].volume_m3), abs(known[j].volume_m3))
         if vol <= max(tol.overlap_volume_abs_m3, tol.overlap_volume_rel * smaller):
             continue
         area = float(inter.surface_area())
@@ -137,16 +140,13 @@ def find_interpenetrations(assembly: Assembly, tolerances: GeometryTolerances | 
     return out
 
 
-def _solid(part: Part, centre: np.ndarray, cache: dict, key: tuple[int, int]):
+def _solid(part: Part, centre: np.ndarray):
     """A manifold3d solid of ``part`` translated by ``-centre``, or None if it is not manifold."""
     import manifold3d
 
-    if key in cache:
-        return cache[key]
     mesh = manifold3d.Mesh64(
         vert_properties=np.ascontiguousarray(part.vertices - centre, dtype=np.float64),
         tri_verts=np.ascontiguousarray(part.faces, dtype=np.uint64),
     )
     solid = manifold3d.Manifold(mesh)
-    cache[key] = solid if solid.status() == manifold3d.Error.NoError else None
-    return cache[key]
+    return solid if solid.status() == manifold3d.Error.NoError else None

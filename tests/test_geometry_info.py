@@ -31,16 +31,29 @@ def test_info_table(samples_dir, capsys):
     assert "findings: 0" in out
 
 
-def test_info_json_lists_findings(realdata_dir, capsys):
-    code, out, _ = _info(capsys, str(realdata_dir / "industreal_gears"), "--json")
+def test_info_json_lists_findings(tmp_path, capsys):
+    import trimesh
+
+    a = trimesh.creation.box((1, 1, 1))
+    b = trimesh.creation.box((1, 1, 1))
+    b.apply_translation((0.5, 0, 0))  # half inside a
+    a.export(tmp_path / "block.stl")
+    b.export(tmp_path / "bolt_m6.stl")
+    (tmp_path / "assembly.toml").write_text('[assembly]\nunits = "mm"\n[parts.block]\nmaterial = "pom"\n')
+    code, out, _ = _info(capsys, str(tmp_path), "--json")
     assert code == 0
     data = json.loads(out)
-    assert [p["name"] for p in data["parts"]] == ["gear_base", "gear_large", "gear_medium", "gear_small"]
+    assert [p["name"] for p in data["parts"]] == ["block", "bolt_m6"]
+    assert [p["kind"] for p in data["parts"]] == ["functional", "fastener"]
+    assert data["parts"][0]["material"] == "pom"
     assert data["format"] == "folder"
     assert all(p["watertight"] for p in data["parts"])
-    assert data["parts"][3]["volume_m3"] == pytest.approx(3.47459e-6, rel=1e-4)
-    codes = [f["code"] for f in data["findings"]]
-    assert codes.count("degenerate_faces") == 5
+    assert data["parts"][1]["volume_m3"] == pytest.approx(1e-9, rel=1e-9)
+    assert sum(data["parts"][1]["bounds_m"], []) == pytest.approx([0.0, -0.0005, -0.0005, 0.001, 0.0005, 0.0005])
+    (ov,) = [f for f in data["findings"] if f["code"] == "interpenetration"]
+    assert ov["parts"] == ["block", "bolt_m6"]
+    assert ov["value"] == pytest.approx(0.5e-9, rel=1e-9)
+    assert ov["details"]["fraction"] == pytest.approx(0.5)
 
 
 def test_info_help_has_example(capsys):
