@@ -1,8 +1,8 @@
 """Extraction on the seed 001 gear sample (Fig. 1), checked part by part.
 
 Liaison: the structure Fig. 1 implies (the shaft touches every part; the
-stack bearing 2 - gear 3 - bearing 4 - gear 5 - disc 7 - nut 8 on one side of
-the collar, disc 6 - nut 9 on the other). Insertion directions: Table 2 rows
+stack bearing 2 - gear 3 - bearing 4 - gear 5 on one side of the collar,
+disc 7 - nut 8 on a step beyond it, disc 6 - nut 9 on the other). Insertion directions: Table 2 rows
 1, 3 and 7 (the rows whose direction strings are complete and consistent),
 seed numbering 3 = +y, 4 = -y: parts slide along the shaft axis.
 """
@@ -19,7 +19,8 @@ from asmplan.model import AXES
 
 SAMPLE = Path(__file__).resolve().parents[1] / "samples" / "gear9" / "gear9.usda"
 SEED_DIR = {"3": "+y", "4": "-y"}
-EXPECTED_LIAISON = {(1, k) for k in range(2, 10)} | {(2, 3), (3, 4), (4, 5), (5, 7), (7, 8), (6, 9)}
+# gear 5 and disc 7 are 1 mm apart (disc 7 sits on a d 18 step; samples/gear9/README.md)
+EXPECTED_LIAISON = {(1, k) for k in range(2, 10)} | {(2, 3), (3, 4), (4, 5), (7, 8), (6, 9)}
 TABLE2 = {  # row: (sequence, directions of parts 2..9 in sequence order)
     1: ("1-2-3-4-5-6-7-9-8", "4-4-4-4-3-4-3-4"),
     3: ("1-2-3-4-6-5-9-7-8", "4-4-4-3-4-3-4-4"),
@@ -54,8 +55,10 @@ def test_contacts_on_the_shaft_are_bores_and_faces_between_neighbours(model):
             assert axial.all(), (model.names[c.i], model.names[c.j])
         elif other in ("bearing_2", "disc_6"):
             assert radial.any() and axial.any(), other  # on the journal and against the collar
-        elif not other.startswith("nut"):
+        elif other in ("gear_3", "bearing_4", "gear_5"):
             assert radial.all(), other  # bored onto the shaft only
+        else:
+            assert radial.any(), other
 
 
 @pytest.mark.parametrize("row", sorted(TABLE2))
