@@ -136,3 +136,45 @@ def test_shape_and_mass_do_not_depend_on_pose_or_scale(name, seed, scale):
     f = _facts(Assembly([Part(name, verts, mesh.faces, material="steel")]))[name]
     assert f.values["enveloping_shape"] == shape
     assert f.values["mass_kg"] == pytest.approx(mesh.volume * scale ** 3 * 7850, rel=1e-6)
+
+
+def _hex_bolt(across_flats=0.013, length=0.04, d=0.008):
+    head = trimesh.creation.cylinder(radius=across_flats / np.sqrt(3), height=0.0055, sections=6)
+    head.apply_translation((0, 0, length + 0.00275))
+    shank = trimesh.creation.cylinder(radius=d / 2, height=length, sections=32)
+    shank.apply_translation((0, 0, length / 2))
+    return trimesh.util.concatenate([head, shank])
+
+
+def test_fastener_type_from_name_and_hex_head_from_mesh():
+    rot = Rotation.from_euler("xyz", (20, 35, 50), degrees=True).as_matrix()
+    bolt = _hex_bolt()
+    nut = trimesh.creation.cylinder(radius=0.01 / np.sqrt(3), height=0.004, sections=6)
+    asm = Assembly([
+        Part("M8 Hex Bolt_2", bolt.vertices @ rot.T, bolt.faces, kind="fastener", material="steel"),
+        Part("nut_1", nut.vertices, nut.faces, kind="fastener", material="steel"),
+        Part("washer", trimesh.creation.cylinder(0.008, 0.001, sections=32).vertices,
+             trimesh.creation.cylinder(0.008, 0.001, sections=32).faces, kind="fastener"),
+    ])
+    sel = select_tools(asm)
+    b = sel.part("M8 Hex Bolt_2").facts
+    assert (b.values["type"], b.values["head_type"], b.values["head_size_1"]) == ("bolt", "hex", 13.0)
+    assert b.derived["type"] == "the part's name 'M8 Hex Bolt_2'"
+    assert b.derived["head_size_1"].startswith("hexagonal outline along its axis: 13 mm across flats")
+    assert set(sel.part("M8 Hex Bolt_2").names) == {"open_end_wrench", "adjustable_wrench"}
+    assert sel.part("M8 Hex Bolt_2").entries["open_end_wrench"] == ["open_end_wrench13"]
+    n = sel.part("nut_1")
+    assert n.facts.values["head_size_1"] == 10.0 and n.entries["open_end_wrench"] == ["open_end_wrench10"]
+    # a round washer is no hexagon: nothing is invented, and the finding says what is missing
+    w = sel.part("washer")
+    assert "head_size_1" not in w.facts.values and w.choices == []
+    assert any(f.code == "no_tool" and f.parts == ("washer",) for f in sel.findings)
+
+
+def test_rectangular_nut_of_as1_is_not_taken_for_a_hexagon():
+    # AS1's nuts are 20 x 15 x 3 mm blocks (shared real data); a block of that size here
+    block = trimesh.creation.box((0.020, 0.015, 0.003))
+    sel = select_tools(Assembly([Part("nut", block.vertices, block.faces, kind="fastener")]))
+    f = sel.part("nut").facts
+    assert f.values["type"] == "nut" and "head_type" not in f.values
+    assert "head_type not given (needed by hex_head_open_end" in sel.findings[0].message

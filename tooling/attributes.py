@@ -24,6 +24,7 @@ from .rules import Rules
 # Sub-tables of a part's attributes whose keys are read as the part's own
 # (the sidecar writes `fastener = { type = "screw", ... }`).
 NESTED = ("fastener", "accessibility", "dfa")
+HEX_TYPES = ("bolt", "nut", "screw", "standoff", "cap_screw", "machine_screw")
 SHAPES = ("cylindrical", "spherical", "prismatic", "flat", "irregular")
 
 
@@ -178,7 +179,7 @@ def derive(model: Model, rules: Rules, meshes: dict[str, tuple[np.ndarray, np.nd
             f.set("component_type", p.kind, "the part's kind (seed 000 Fig. 4 calls it component_type)")
         _geometry(f, p, meshes.get(p.name), rules, tol)
         _contacts(f, model, tol)
-        _fastener(f, model, rules)
+        _fastener(f, model, rules, meshes.get(p.name))
         if "assembly_method" not in v:
             method = model.extra.get("assembly_method") if isinstance(model.extra, dict) else None
             if method:
@@ -256,10 +257,24 @@ def _contacts(f: PartFacts, model: Model, tol: ShapeTolerances) -> None:
             f.set("contact_directions", dirs, "contact normals in the model (towards the touching part)")
 
 
-def _fastener(f: PartFacts, model: Model, rules: Rules) -> None:
+def _fastener(f: PartFacts, model: Model, rules: Rules, mesh: tuple[np.ndarray, np.ndarray] | None) -> None:
+    from .fastener_geometry import hex_across_flats, type_from_name
+
     v = f.values
     if f.kind != "fastener":
         return
+    if "type" not in v:
+        t = type_from_name(f.name)
+        if t is not None:
+            f.set("type", t, f"the part's name {f.name!r}")
+    if mesh is not None and "head_size_1" not in v and symbol(v.get("type")) in HEX_TYPES \
+            and symbol(v.get("head_type")) in (None, "hex", "hexagonal"):
+        found = hex_across_flats(mesh[0])
+        if found is not None:
+            s, how = found
+            if "head_type" not in v:
+                f.set("head_type", "hex", how)
+            f.set("head_size_1", round(s * 1e3, 2), how)
     if "joined_components" not in v and isinstance(v.get("contacts"), list) and v["contacts"]:
         f.set("joined_components", list(v["contacts"]), "the parts it touches (liaison)")
     if "obstructed_access" not in v:

@@ -247,13 +247,30 @@ def _select_part(f: PartFacts, cat: Catalogue, rules: Rules) -> PartSelection:
         if unmet:
             reason = "; ".join(unmet)
         elif sel_rules:
-            reason = f"no {kind} rule applies (" + "; ".join(line.split(": not applicable: ", 1)[-1] for line in failed_rules) + ")"
+            reason = f"no {kind} rule applies ({_why_no_rule(failed_rules)})"
         else:
             reason = f"the rules file has no {kind} rules"
+        derived = [k for k in f.derived if any(f"{k} " in u for u in unmet)]
+        if derived:
+            reason += " [derived: " + "; ".join(f"{k} from {f.derived[k]}" for k in derived) + "]"
         msg = f"{f.name}: no {kind} fits: {reason}"
         ps.trace.append(msg)
-        ps.findings.append(Finding(code, msg, (f.name,), None, {"unmet": unmet or [reason]}))
+        ps.findings.append(Finding(code, msg, (f.name,), None, {"unmet": unmet or [reason], "rules": failed_rules}))
     elif is_fastener and all(c.time_s is None for c in ps.choices):
         ps.findings.append(Finding("no_fastening_time", f"{f.name}: no time rule fired (fastening time unknown)",
                                    (f.name,)))
     return ps
+
+
+def _why_no_rule(failed: list[str]) -> str:
+    """The reasons no selection rule applied, one per missing attribute or distinct mismatch."""
+    missing: dict[str, list[str]] = {}
+    other: dict[str, list[str]] = {}
+    for line in failed:
+        head, _, why = line.partition(": not applicable: ")
+        rule = head.split(" rule ", 1)[-1]
+        attr, sep, _ = why.partition(" is not given")
+        (missing.setdefault(attr, []) if sep else other.setdefault(why, [])).append(rule)
+    if missing:  # the actionable part: what to add to the sidecar
+        return "; ".join(f"{a} not given (needed by {', '.join(r)})" for a, r in missing.items())
+    return "; ".join(f"{why} ({', '.join(r)})" for why, r in other.items())
