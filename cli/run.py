@@ -87,9 +87,18 @@ def run(
         planner=planner, budget_s=budget_s, seed=seed, compare=not no_compare, objective_form=form,
         dfa_case=int(dfa_case), spawn=spawn, connect=connect, html=not no_html,
     )
+    from ..errors import InfeasibleError
+
     progress = _Progress()
     try:
         result = run_pipeline(file, outdir, options, progress=progress)
+    except InfeasibleError as err:
+        progress.close()
+        diag = err.diagnosis
+        if diag is not None and hasattr(diag, "lines"):  # where every order gets stuck
+            for line in diag.lines()[1:]:
+                click.echo(line, err=True)
+        raise
     finally:
         progress.close()
     if as_json:
@@ -109,7 +118,9 @@ def run(
     rows = [[k + 1, s.part, s.direction, s.tool or "", f"{s.time_s:g}",
              "yes" if s.direction_change else "", "yes" if s.tool_change else ""] for k, s in enumerate(p.steps)]
     click.echo(table(rows, ["step", "part", "direction", "tool", "time s", "dir change", "tool change"]))
-    proof = {True: "proven optimal", False: "not optimal", None: "optimality unknown"}[p.optimal]
+    proof = {True: "proven optimal", False: "not proven optimal", None: "optimality unknown"}[p.optimal]
+    if p.optimal is not True and p.gap is not None:
+        proof += f" (gap {p.gap:.1%} to lower bound {p.lower_bound:g})"
     click.echo(f"planner {p.planner}: {proof}; " + ", ".join(f"{k} {v:g}" for k, v in p.totals.items()))
     if p.merges:
         click.echo("DFA merge groups: " + "; ".join(", ".join(g) for g in p.merges))

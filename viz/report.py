@@ -142,8 +142,8 @@ def build_report(
     for name, p in zip(names_l, plans, strict=True):
         t = p.totals
         rows.append([
-            name, p.planner, _fmt(p.feasible), {True: "proven", False: "no", None: "unknown"}[p.optimal],
-            _fmt(p.gap), _fmt(t.get("cost")), _fmt(t.get("direction_changes")), _fmt(t.get("tool_changes")),
+            name, p.planner, _fmt(p.feasible), {True: "proven", False: "not proven", None: "unknown"}[p.optimal],
+            "" if p.gap is None else f"{p.gap:.1%}", _fmt(t.get("cost")), _fmt(t.get("direction_changes")), _fmt(t.get("tool_changes")),
             _fmt(t.get("time_s", t.get("time"))), _fmt(p.elapsed_s), str(p.iterations),
         ])
     out.append(Block("table", header=["plan", "planner", "feasible", "optimal", "gap", "cost", "direction changes",
