@@ -1,1 +1,55 @@
-"""dfa stage."""
+"""dfa stage: design for assembly on a model and its geometry.
+
+- :func:`reduce_levels`: merge consecutive parts of a sequence and count its
+  levels (seed 001 section 4, Fig. 3, Tables 3-4); :func:`fewest_levels` over
+  every feasible sequence.
+- :func:`minimum_parts`: Boothroyd-Dewhurst's three questions per part, the
+  theoretical minimum part count and the design-efficiency index.
+- :func:`merge_model`: the model of a design with parts merged (matrices only).
+- :func:`redesign`: merge parts' meshes by boolean union into one part each;
+  :func:`redesign_study`: extract and plan before and after, side by side.
+
+Heavy libraries (manifold3d, trimesh) load inside the functions that use them.
+"""
+
+from .facts import DfaOptions, DfaTolerances, PairFacts, pair_facts
+from .levels import (
+    FewestLevels,
+    LevelReduction,
+    MergeDecision,
+    fewest_levels,
+    levels_step_cost,
+    link_for,
+    parse_sequence,
+    reduce_levels,
+    resolve_part,
+)
+from .merge import any_feasible, merge_model
+from .minparts import PartCountReport, PartVerdict, minimum_parts
+from .redesign import redesign
+from .study import RedesignStudy, StudySide, redesign_study
+
+__all__ = [
+    "DfaOptions",
+    "DfaTolerances",
+    "FewestLevels",
+    "LevelReduction",
+    "MergeDecision",
+    "PairFacts",
+    "PartCountReport",
+    "PartVerdict",
+    "RedesignStudy",
+    "StudySide",
+    "any_feasible",
+    "fewest_levels",
+    "levels_step_cost",
+    "link_for",
+    "merge_model",
+    "minimum_parts",
+    "pair_facts",
+    "parse_sequence",
+    "redesign",
+    "redesign_study",
+    "reduce_levels",
+    "resolve_part",
+]

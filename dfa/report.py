@@ -1,0 +1,90 @@
+"""One DFA report of a design: levels per sequence and case, fewest levels, minimum part count."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..model import Model
+from .facts import DfaOptions
+from .levels import FewestLevels, LevelReduction, fewest_levels, reduce_levels
+from .minparts import PartCountReport, minimum_parts
+
+
+@dataclass
+class DfaReport:
+    """Everything ``asmplan dfa`` shows.
+
+    sequences : per case, the level reduction of each given sequence
+    fewest : per case, the best over all feasible sequences (when no sequence was given)
+    """
+
+    model_name: str
+    n_parts: int
+    cases: list[int]
+    options: DfaOptions
+    sequences: dict[int, list[LevelReduction]] = field(default_factory=dict)
+    fewest: dict[int, FewestLevels] = field(default_factory=dict)
+    parts: PartCountReport | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "model": self.model_name,
+            "n_parts": self.n_parts,
+            "options": self.options.to_dict(),
+            "cases": {
+                str(c): {
+                    "sequences": [r.to_dict() for r in self.sequences.get(c, [])],
+                    "fewest": None if c not in self.fewest else self.fewest[c].to_dict(),
+                }
+                for c in self.cases
+            },
+            "minimum_parts": None if self.parts is None else self.parts.to_dict(),
+        }
+
+
+def load_model(path: str | Path, extract_options=None, progress=None) -> Model:
+    """A model from a model JSON file, or by extraction from any assembly file the readers take."""
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        return Model.load(path)
+    from ..extraction import extract
+    from ..geometry import load_assembly
+
+    return extract(load_assembly(path), extract_options, progress=progress)
+
+
+def dfa_report(
+    model: Model,
+    *,
+    cases: Sequence[int] = (1, 2),
+    sequences: Sequence[str | Sequence[str | int]] = (),
+    directions: Sequence[str | None] | None = None,
+    options: DfaOptions | None = None,
+) -> DfaReport:
+    """Level reductions of ``sequences`` (or the fewest-levels search) for each case, plus Boothroyd."""
+    from ..planner import Problem
+
+    opt = options or DfaOptions()
+    problem = Problem.from_model(model)
+    rep = DfaReport(model.name, model.n, list(cases), opt)
+    for c in cases:
+        copt = DfaOptions(**{**opt.__dict__, "case": c})
+        if sequences:
+            rep.sequences[c] = [
+                reduce_levels(
+                    model, s, directions[k] if directions and k < len(directions) else None,
+                    options=copt, problem=problem,
+                )
+                for k, s in enumerate(sequences)
+            ]
+        else:
+            rep.fewest[c] = fewest_levels(model, copt, problem=problem)
+    first = sequences[0] if sequences else None
+    if first is None and rep.fewest:
+        best = next(iter(rep.fewest.values())).best
+        first = None if best is None else best.sequence
+    rep.parts = minimum_parts(model, first, options=opt)
+    return rep
