@@ -157,3 +157,25 @@ def test_main_prints_one_error_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("error: ") and "broken.usda" in err[-1] and "Traceback" not in "\n".join(err)
     assert not Path(tmp_path / "o").exists()
+
+
+def test_run_dfa_result_is_in_plan_and_dfa_json(gear_run):
+    import asmplan.dfa as dfa
+    from asmplan.plan import Plan
+
+    out, _ = gear_run
+    if not hasattr(dfa, "reduce_levels"):
+        assert not (out / "dfa.json").exists()
+        return
+    d = json.loads((out / "dfa.json").read_text())
+    plan = Plan.load(out / "plan.json")
+    assert d["chosen_case"] == 1 and set(d["cases"]) == {"1", "2"}
+    for case in d["cases"].values():
+        assert case["sequence"] == plan.sequence
+        assert case["levels_before"] == 8
+        assert case["levels"] == 8 - sum(link["merged"] for link in case["links"])
+    assert plan.merges == [g for g in d["cases"]["1"]["groups"] if len(g) > 1]
+    # case 2 (same material, no relative motion too) never merges more than case 1
+    assert d["cases"]["2"]["levels"] >= d["cases"]["1"]["levels"]
+    md = (out / "report.md").read_text()
+    assert f"Levels 8 -> **{d['cases']['1']['levels']}**" in md
