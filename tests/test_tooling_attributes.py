@@ -102,7 +102,7 @@ def test_contacts_and_directions_from_the_model():
     assert f["screw"].values["contact_directions"] == ["-z", "+x"]
     assert f["screw"].values["joined_components"] == ["base", "lid"]
     assert f["screw"].values["obstructed_access"] == "yes"
-    assert f["screw"].derived["obstructed_access"] == "tool access: lid enter the tool's path"
+    assert f["screw"].derived["obstructed_access"] == "tool access: lid in the tool's path"
     assert f["screw"].values["securing_method"] == "screw_tightening"
 
 

@@ -280,7 +280,7 @@ def _fastener(f: PartFacts, model: Model, rules: Rules, mesh: tuple[np.ndarray, 
     if "obstructed_access" not in v:
         blockers = sorted({model.parts[t.obstructs].name for t in model.tool_access if t.fastener == f.index})
         if blockers:
-            f.set("obstructed_access", "yes", f"tool access: {', '.join(blockers)} enter the tool's path")
+            f.set("obstructed_access", "yes", f"tool access: {', '.join(blockers)} in the tool's path")
     for attr, table in rules.derive.items():
         if attr not in v and symbol(v.get("type")) in table:
             f.set(attr, table[symbol(v.get("type"))], f"rules file [derive.{attr}] for type {symbol(v.get('type'))}")
