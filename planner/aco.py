@@ -71,6 +71,7 @@ class AntColony(IterativePlanner):
     """Seed 003's ACO: pheromone^alpha x heuristic^beta over feasible next parts."""
 
     name: ClassVar[str] = "aco"
+    description: ClassVar[str] = "seed 003 ACO: tau^alpha * eta^beta over feasible next parts, evaporation, Q/L deposit, daemon"
     iterations_param: ClassVar[str] = "iterations"
     defaults: ClassVar[dict[str, Any]] = {
         "ants": 10,
@@ -124,8 +125,10 @@ class AntColony(IterativePlanner):
         beta = float(run.params["beta"])
         rng = run.rng
         tau = self.tau
-        task = run.problem.task_time_s
+        task = [float(x) for x in run.problem.task_time_s]
         setup = run.problem.setup_s
+        tools = self.tools
+        w_time, w_dir, w_tool = self.w_time, self.w_dir, self.w_tool
         # state after each prefix length: (directions of the current run, tools in hand)
         states: list[tuple[frozenset[int], frozenset[str]]] = []
         moves_at: list[dict[int, list[int]]] = []
@@ -141,7 +144,8 @@ class AntColony(IterativePlanner):
                 dirs = frozenset(moves_at[L - 1][last])
                 d_prev, t_prev = states[L - 1]
                 d_cur = (d_prev & dirs) or dirs
-                t_cur = (t_prev & self.tools[last]) or self.tools[last]
+                # a part without tools leaves the tool in hand
+                t_cur = ((t_prev & tools[last]) or tools[last]) if tools[last] else t_prev
                 states.append((d_cur, t_cur))
             moves_at.append({p: ds for p, ds in moves})
             if not moves:
@@ -149,15 +153,17 @@ class AntColony(IterativePlanner):
             d_cur, t_cur = states[L]
             prev = seq[-1] if L else n
             parts = [p for p, _ in moves]
-            cost = np.empty(len(parts))
-            for k, (p, ds) in enumerate(moves):
-                c = self.w_time * (task[p] + setup.get((prev, p), 0.0))
+            costs = []
+            for p, ds in moves:
+                c = w_time * (task[p] + setup.get((prev, p), 0.0)) if w_time else 0.0
                 if L:
-                    if not (d_cur & set(ds)):
-                        c += self.w_dir
-                    if self.tools[p] and t_cur and not (t_cur & self.tools[p]):
-                        c += self.w_tool
-                cost[k] = c
+                    if d_cur.isdisjoint(ds):
+                        c += w_dir
+                    tp = tools[p]
+                    if tp and t_cur and t_cur.isdisjoint(tp):
+                        c += w_tool
+                costs.append(c)
+            cost = np.asarray(costs)
             if self.sv is not None and L:
                 cost -= self.w_stab * self.sv[np.ix_(parts, seq)].sum(axis=1)
                 cost -= min(0.0, float(cost.min()))  # keep 1 + d >= 1

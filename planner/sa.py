@@ -65,6 +65,7 @@ class SimulatedAnnealing(IterativePlanner):
     """Seed 001's SA: Metropolis acceptance e^((fp - fq)/T), geometric cooling."""
 
     name: ClassVar[str] = "sa"
+    description: ClassVar[str] = "seed 001 SA: acceptance e^((fp-fq)/T), geometric cooling; collect mode counts feasible sequences met"
     iterations_param: ClassVar[str] = "levels"
     defaults: ClassVar[dict[str, Any]] = {
         "t_max": 5.0,
@@ -99,6 +100,8 @@ class SimulatedAnnealing(IterativePlanner):
         result = super().solve(problem, objective, budget, rng)
         if p["collect"]:
             result.params["collected"] = len(self.collected)
+            result.extra["collected"] = len(self.collected)
+            result.message += f"; {len(self.collected)} distinct feasible sequences met"
             result.params["collected_sequences"] = [list(s) for s in self.collected]
         return result
 
