@@ -55,6 +55,7 @@ class _Progress:
 @click.option("--dfa-case", type=click.Choice(["1", "2"]), default="1", show_default=True, help="Seed 001 DFA case.")
 @click.option("--spawn", is_flag=True, help="Also stream the recording to a spawned rerun viewer.")
 @click.option("--connect", default=None, help="Also stream the recording to a viewer at this URL (rerun+http://HOST:PORT/proxy).")
+@click.option("--color-by", type=click.Choice(["kind", "material"]), default="kind", show_default=True, help="Part colours in the recording.")
 @click.option("--no-html", is_flag=True, help="Write report.md only.")
 @json_option
 def run(
@@ -68,6 +69,7 @@ def run(
     dfa_case: str,
     spawn: bool,
     connect: str | None,
+    color_by: str,
     no_html: bool,
     as_json: bool,
 ) -> None:
@@ -75,7 +77,7 @@ def run(
 
     Loads the assembly, extracts contacts and blocking, selects tools, plans
     (exact where it finishes within the budget, else the best metaheuristic),
-    proposes DFA merges, and writes model.json, plan.json, plans/, recording.rrd
+    proposes DFA merges, and writes model.json, plan.json, plans/, dfa.json, recording.rrd
     (rerun), animated.usda, convergence.png, report.md and report.html. The
     folder appears only when everything is written.
 
@@ -85,7 +87,7 @@ def run(
 
     options = RunOptions(
         planner=planner, budget_s=budget_s, seed=seed, compare=not no_compare, objective_form=form,
-        dfa_case=int(dfa_case), spawn=spawn, connect=connect, html=not no_html,
+        dfa_case=int(dfa_case), spawn=spawn, connect=connect, html=not no_html, color_by=color_by,
     )
     from ..errors import InfeasibleError
 

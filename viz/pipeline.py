@@ -56,6 +56,7 @@ class RunOptions:
     compare : under "auto", also run the metaheuristics when the exact planner
         proved optimality (for the report's comparison)
     dfa_case : seed 001's DFA case (1 or 2)
+    color_by : part colours in the recording, "kind" or "material"
     """
 
     planner: str = "auto"
@@ -68,6 +69,7 @@ class RunOptions:
     spawn: bool = False
     connect: str | None = None
     html: bool = True
+    color_by: str = "kind"
 
 
 @dataclass
@@ -231,6 +233,7 @@ def run_pipeline(
     from ..geometry import load_assembly
     from .report import plot_convergence, write_report
     from .rerun_log import record
+    from .steps import VizOptions
     from .usd_anim import write_animated_usd
 
     options = options or RunOptions()
@@ -261,7 +264,7 @@ def run_pipeline(
             labels = [p.planner for p in ordered]  # one run per planner: unique
             rec = record(
                 tmp / "recording.rrd", assembly, model, ordered, labels=labels,
-                spawn=options.spawn, connect=options.connect,
+                options=VizOptions(color_by=options.color_by), spawn=options.spawn, connect=options.connect,
                 progress=lambda s, f: stages.tick("write: recording", f),
             )
             warnings.extend(rec.warnings)
