@@ -35,7 +35,7 @@ def read_trimesh(path: Path) -> RawScene:
     ftype = TRIMESH_TYPES[path.suffix.lower()]
     kwargs = {"merge_primitives": True} if ftype in ("glb", "gltf") else {}
     if ftype == "obj":
-        kwargs = {"skip_materials": False, "group_material": False}
+        kwargs = {"skip_materials": False, "group_material": False, "split_objects": True}
     try:
         scene = trimesh.load_scene(str(path), file_type=ftype, process=False, **kwargs)
     except InputError:
@@ -53,6 +53,10 @@ def read_trimesh(path: Path) -> RawScene:
         raw.name = str(meta.get("name") or "")
         raw.base_part = meta.get("base_part")
     order: list[int] = []
+    geometry_order = {name: k for k, name in enumerate(scene.geometry)}
+    if ftype == "obj":  # trimesh regroups OBJ objects; the file's own order is the one users see
+        listed = _obj_object_names(path)
+        geometry_order = {g: listed.index(g) if g in listed else len(listed) + k for g, k in geometry_order.items()}
     for node in scene.graph.nodes_geometry:
         transform, gname = scene.graph[node]
         geom = scene.geometry.get(gname)
@@ -79,10 +83,22 @@ def read_trimesh(path: Path) -> RawScene:
             if info.get("kind"):
                 raw.kind_given.add(part.name)
         raw.parts.append(part)
-        order.append(info.get("index", len(order)) if isinstance(info, dict) else len(order))
-    # glTF node order is not kept by trimesh's scene graph; asmplan's writer records it
+        order.append(info.get("index", len(order)) if isinstance(info, dict) else geometry_order[gname])
+    # trimesh's scene graph does not keep node order: use asmplan's recorded index, else the
+    # order the file lists its meshes in (trimesh keeps that in scene.geometry)
     raw.parts = [p for _, p in sorted(zip(order, raw.parts, strict=True), key=lambda t: t[0])]
     return raw
+
+
+def _obj_object_names(path: Path) -> list[str]:
+    names: list[str] = []
+    with open(path, "rb") as fh:
+        for line in fh:
+            if line.startswith(b"o ") or line.startswith(b"o\t"):
+                name = line[2:].decode("utf-8", "replace").strip()
+                if name not in names:
+                    names.append(name)
+    return names
 
 
 def _material(geom) -> str | None:

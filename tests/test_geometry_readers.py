@@ -204,3 +204,67 @@ def test_write_glb_then_usd_equivalent(tmp_path):
     a = load_assembly(write_usd(asm, tmp_path / "one.usdc"))
     b = load_assembly(write_glb(asm, tmp_path / "one.glb"))
     np.testing.assert_array_equal(a.parts[0].bounds, b.parts[0].bounds)
+
+
+def test_obj_objects_are_parts_in_file_order(tmp_path):
+    tet = "v {x} 0 0\nv {x1} 0 0\nv {x} 1 0\nv {x} 0 1\nf {a} {c} {b}\nf {a} {b} {d}\nf {a} {d} {c}\nf {b} {c} {d}\n"
+    text = "o lid\n" + tet.format(x=0, x1=1, a=1, b=2, c=3, d=4) + "o pot\n" + tet.format(x=5, x1=6, a=5, b=6, c=7, d=8)
+    path = tmp_path / "pair.obj"
+    path.write_text(text)
+    asm = load_assembly(path)
+    assert asm.names == ["lid", "pot"]
+    assert [part_stats(p).volume_m3 for p in asm.parts] == pytest.approx([1 / 6, 1 / 6])
+    assert asm.part("pot").bounds[0, 0] == 5.0
+
+
+def test_usdz_and_gltf_json(tmp_path):
+    import trimesh
+    from pxr import UsdUtils
+
+    box = _box((0.1, 0.2, 0.3))
+    usdc = write_usd(Assembly([Part("cube", box.vertices, box.faces, material="pla")], name="z"), tmp_path / "z.usdc")
+    assert UsdUtils.CreateNewUsdzPackage(str(usdc), str(tmp_path / "z.usdz"))
+    z = load_assembly(tmp_path / "z.usdz")
+    assert (z.names, z.parts[0].material) == (["cube"], "pla")
+    scene = trimesh.Scene()
+    scene.add_geometry(box, node_name="cube")
+    scene.export(tmp_path / "g.gltf")
+    g = load_assembly(tmp_path / "g.gltf")
+    assert g.names == ["cube"]
+    # glTF +y up: the box's 0.3 m glTF-z extent becomes the assembly's -y
+    np.testing.assert_allclose(np.ptp(g.parts[0].vertices, axis=0), [0.1, 0.3, 0.2], atol=1e-7)
+
+
+def test_usd_wrapper_xform_and_invisible_prims(tmp_path):
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.CreateNew(str(tmp_path / "wrapped.usda"))
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    UsdGeom.SetStageUpAxis(stage, "Z")
+    stage.SetDefaultPrim(UsdGeom.Xform.Define(stage, "/World").GetPrim())
+    UsdGeom.Xform.Define(stage, "/World/Product")
+    for k, name in enumerate(["a", "b"]):
+        box = _box((1, 1, 1), (3 * k, 0, 0))
+        m = UsdGeom.Mesh.Define(stage, f"/World/Product/{name}/body")
+        m.CreatePointsAttr([tuple(p) for p in box.vertices])
+        m.CreateFaceVertexCountsAttr([3] * len(box.faces))
+        m.CreateFaceVertexIndicesAttr(box.faces.reshape(-1).tolist())
+    hidden = UsdGeom.Mesh.Define(stage, "/World/Product/a/helper")
+    hidden.CreatePointsAttr([(0, 0, 9), (1, 0, 9), (0, 1, 9)])
+    hidden.CreateFaceVertexCountsAttr([3])
+    hidden.CreateFaceVertexIndicesAttr([0, 1, 2])
+    hidden.CreatePurposeAttr(UsdGeom.Tokens.guide)
+    stage.GetRootLayer().Save()
+    asm = load_assembly(tmp_path / "wrapped.usda")
+    assert asm.names == ["a", "b"]
+    assert asm.part("a").bounds[1, 2] == pytest.approx(0.5)  # the guide triangle at z = 9 is left out
+    assert asm.findings == []
+
+
+def test_obj_up_axis_from_sidecar(tmp_path):
+    _box((1.0, 2.0, 3.0), (0, 0, 1.5)).export(tmp_path / "tower.obj")
+    (tmp_path / "assembly.toml").write_text('[assembly]\nup = "+y"\nunits = "cm"\nbase_part = "tower"\n')
+    asm = load_assembly(tmp_path / "tower.obj")
+    assert asm.base_part == "tower"
+    # (x, y, z) -> (x, -z, y), then centimetres to metres
+    np.testing.assert_allclose(asm.parts[0].bounds, [[-0.005, -0.03, -0.01], [0.005, 0.0, 0.01]], atol=1e-12)
