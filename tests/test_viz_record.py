@@ -67,6 +67,10 @@ def test_annotation_text_of_a_known_step(recorded):
     assert "`side`" in doc and "**-x** (changed)" in doc
     # side moving -x is blocked by the block, moving -z by the base (both already placed)
     assert "  - -x: block" in doc and "  - -z: base" in doc
+    bolt = {t["step"]: c for t, c in rows["/ga/step"]}[4]["TextDocument:text"][0]
+    assert "- tool: **hex_key_5** (changed)\n  (rule hex_socket)" in bolt
+    assert "How the tool was chosen:\n- tool rule hex_socket fired (head_type socket)" in bolt
+    assert "Why:\n- bolt needs the hex key" in bolt
 
 
 def test_parts_travel_in_along_their_direction_and_stay(recorded):

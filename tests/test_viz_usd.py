@@ -63,6 +63,17 @@ def test_part_attributes_match_the_plan(animated):
         assert prim.GetAttribute("asmplan:step").Get() == k + 1
         assert prim.GetAttribute("asmplan:direction").Get() == step.direction
         assert prim.GetAttribute("asmplan:tool").Get() == step.tool
+        assert prim.GetAttribute("asmplan:merge_group").Get() == -1
+
+
+def test_merge_groups_are_attributes(tmp_path):
+    from pxr import Usd
+
+    out = tmp_path / "m.usda"
+    res = write_animated_usd(out, vb.assembly(), vb.plan(merges=[["side"], ["block", "bolt"]]))
+    stage = Usd.Stage.Open(str(out))
+    groups = {n: stage.GetPrimAtPath(p).GetAttribute("asmplan:merge_group").Get() for n, p in res.prims.items()}
+    assert groups == {"base": -1, "block": 1, "side": -1, "bolt": 1}
 
 
 def test_mesh_points_are_the_assembly(animated):

@@ -66,7 +66,7 @@ def model() -> Model:
         "base": [ToolChoice("fixture", "gripper", 4.0)],
         "block": [ToolChoice("parallel_gripper", "gripper", 2.0)],
         "side": [ToolChoice("parallel_gripper", "gripper", 2.5)],
-        "bolt": [ToolChoice("hex_key_5", "tool", 6.0)],
+        "bolt": [ToolChoice("hex_key_5", "tool", 6.0, "hex_socket", ["tool rule hex_socket fired (head_type socket)"])],
     }
     m.validate()
     return m

@@ -24,7 +24,7 @@ from ..model import AXIS_VECTORS, parse_direction
 
 if TYPE_CHECKING:
     from ..geometry.assembly import Assembly
-    from ..model import Model
+    from ..model import Model, ToolChoice
     from ..plan import Plan
 
 COLOR_BY = ("kind", "material")
@@ -91,6 +91,8 @@ class StepView:
     why: list[str] = field(default_factory=list)
     costs: dict[str, float] = field(default_factory=dict)
     merge_group: int | None = None
+    tool_rule: str = ""
+    tool_trace: list[str] = field(default_factory=list)
 
     @property
     def changes(self) -> list[str]:
@@ -117,6 +119,8 @@ class StepView:
         lines.append(f"- insertion direction: **{self.direction}**" + (" (changed)" if self.direction_change else ""))
         if self.tool:
             lines.append(f"- {self.tool_kind or 'tool'}: **{self.tool}**" + (" (changed)" if self.tool_change else ""))
+            if self.tool_rule:
+                lines.append(f"  (rule {self.tool_rule})")
         else:
             lines.append("- tool: none named by the plan")
         lines.append(f"- step time: {self.time_s:g} s")
@@ -133,6 +137,8 @@ class StepView:
             lines.append(f"- DFA: may merge with {', '.join(n for n in group if n != self.part)}")
         if self.why:
             lines += ["", "Why:"] + [f"- {w}" for w in self.why]
+        if self.tool_trace:
+            lines += ["", f"How the {self.tool_kind or 'tool'} was chosen:"] + [f"- {t}" for t in self.tool_trace]
         return "\n".join(lines) + "\n"
 
 
@@ -222,6 +228,7 @@ def step_views(
         width = float(np.abs(vec) @ size)
         travel = width * (1.0 + options.explode_margin) if width > 0 else 1.0
         kind, material = kinds.get(step.part, ("functional", None))
+        choice = _tool_choice(model, step.part, step.tool)
         views.append(
             StepView(
                 index=k,
@@ -234,7 +241,9 @@ def step_views(
                 offset_m=-vec * travel,
                 centroid_m=cents[k],
                 tool=step.tool,
-                tool_kind=_tool_kind(model, step.part, step.tool),
+                tool_kind=choice.kind if choice is not None else (None if step.tool is None else "tool"),
+                tool_rule=choice.rule if choice is not None else "",
+                tool_trace=list(choice.trace) if choice is not None else [],
                 time_s=float(step.time_s),
                 direction_change=step.direction_change,
                 tool_change=step.tool_change,
@@ -248,14 +257,14 @@ def step_views(
     return views
 
 
-def _tool_kind(model: Model | None, part: str, tool: str | None) -> str | None:
-    if tool is None:
+def _tool_choice(model: Model | None, part: str, tool: str | None) -> ToolChoice | None:
+    """The model's record of the tool the plan names for ``part`` (kind, rule, trace)."""
+    if tool is None or model is None or not model.tools:
         return None
-    if model is not None and model.tools and part in model.tools:
-        for choice in model.tools[part]:
-            if choice.name == tool:
-                return choice.kind
-    return "tool"
+    for choice in model.tools.get(part, []):
+        if choice.name == tool:
+            return choice
+    return None
 
 
 def _blockers(model: Model | None, mindex: dict[str, int], part: str, placed: list[str]) -> dict[str, list[str]]:

@@ -11,7 +11,8 @@ op order so that it moves the part in the assembly frame:
   on (USD holds the last sample).
 
 Per part: ``asmplan:step`` (1-based; 0 for a part the plan does not place),
-``asmplan:direction``, ``asmplan:tool`` (empty when none). The stage sets
+``asmplan:direction``, ``asmplan:tool`` (empty when none), and
+``asmplan:merge_group`` (index into ``plan.merges``; -1 when DFA merges it with nothing). The stage sets
 ``startTimeCode`` 0, ``endTimeCode`` ``n * frames_per_step`` and
 ``timeCodesPerSecond`` (and ``framesPerSecond``) from :class:`VizOptions`.
 """
@@ -108,6 +109,8 @@ def write_animated_usd(
             prim.CreateAttribute("asmplan:tool", Sdf.ValueTypeNames.String, custom=True).Set(
                 "" if sv is None or sv.tool is None else sv.tool
             )
+            group = -1 if sv is None or sv.merge_group is None else sv.merge_group
+            prim.CreateAttribute("asmplan:merge_group", Sdf.ValueTypeNames.Int, custom=True).Set(group)
             if sv is None:
                 continue
             offset = sv.offset_m * units
