@@ -59,9 +59,9 @@ def load_assembly(
     findings: list[Finding] = []
     if path.is_dir():
         given: set[str] = set()
-        parts, name, base, fmt = _read_folder(path, sc, findings, given), path.name, None, "folder"
+        parts, name, base, fmt = _read_folder(path, sc, findings, given, tol), path.name, None, "folder"
     else:
-        raw = read_raw(path)
+        raw = read_raw(path, tol)
         parts, name, base, fmt = _to_assembly_frame(raw, sc, findings), raw.name, raw.base_part, raw.format
         given = raw.kind_given
     _kinds_from_names([p for p in parts if p.name not in given], findings)
@@ -87,7 +87,7 @@ def load_assembly(
     return asm
 
 
-def read_raw(path: Path) -> RawScene:
+def read_raw(path: Path, tolerances: GeometryTolerances | None = None) -> RawScene:
     """The reader for ``path``'s suffix; :class:`InputError` for an unknown one."""
     suffix = path.suffix.lower()
     if suffix in USD_SUFFIXES:
@@ -97,7 +97,7 @@ def read_raw(path: Path) -> RawScene:
     if suffix in STEP_SUFFIXES:
         from .step_reader import read_step
 
-        return read_step(path)
+        return read_step(path, tolerances)
     from .mesh_reader import TRIMESH_TYPES, read_trimesh
 
     if suffix in TRIMESH_TYPES:
@@ -137,7 +137,9 @@ def _to_assembly_frame(raw: RawScene, sc: Sidecar | None, findings: list[Finding
     return raw.parts
 
 
-def _read_folder(folder: Path, sc: Sidecar | None, findings: list[Finding], kind_given: set[str]) -> list[Part]:
+def _read_folder(
+    folder: Path, sc: Sidecar | None, findings: list[Finding], kind_given: set[str], tol: GeometryTolerances
+) -> list[Part]:
     """One part per readable file in ``folder`` (sorted by name), named after the file stem."""
     known = set(supported_suffixes())
     files = sorted(f for f in folder.iterdir() if f.is_file() and f.suffix.lower() in known and not f.name.startswith("."))
@@ -145,7 +147,7 @@ def _read_folder(folder: Path, sc: Sidecar | None, findings: list[Finding], kind
         raise InputError(folder, f"folder holds no part files ({' '.join(sorted(known))})")
     parts = []
     for f in files:
-        raw = read_raw(f)
+        raw = read_raw(f, tol)
         sub = _to_assembly_frame(raw, sc, findings)
         sub = [p for p in sub if len(p.faces)]
         if not sub:

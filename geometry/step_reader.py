@@ -25,20 +25,26 @@ import numpy as np
 from ..errors import InputError
 from .assembly import Part
 from .raw import RawScene
+from .tolerances import DEFAULT_TOLERANCES, GeometryTolerances
 
 _DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 GENERIC_MATERIAL = re.compile(r"^mat_\d+$")  # cascadio's names for STEP colours, not materials
 
 
-def read_step(path: Path) -> RawScene:
+def read_step(path: Path, tolerances: GeometryTolerances | None = None) -> RawScene:
     import cascadio
+
+    tol = tolerances or DEFAULT_TOLERANCES
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "step.glb"
         log_path = Path(tmp) / "occ.log"
         with _captured_output(log_path):
-            status = cascadio.step_to_glb(str(path), str(out))
+            status = cascadio.step_to_glb(
+                str(path), str(out), tol_linear=tol.step_linear_deflection,
+                tol_angular=tol.step_angular_deflection_rad, include_materials=True,
+            )
         if status != 0 or not out.is_file() or out.stat().st_size == 0:
             raise InputError(path, f"cannot read STEP file ({_occ_error(log_path)})")
         data = out.read_bytes()
@@ -65,12 +71,19 @@ def read_step(path: Path) -> RawScene:
             f = f[:, ::-1]
         product = str(mesh.get("name") or node.get("name") or "part")
         k = counts[product] = counts.get(product, 0) + 1
+        attributes: dict = {"product": product}
         material = materials[0] if materials else None
+        if material is not None and GENERIC_MATERIAL.match(material):
+            material = None  # a colour, not a material
+        step_materials = ((mesh.get("extras") or {}).get("cascadio") or {}).get("materials") or []
+        named = [m["name"] for m in step_materials if isinstance(m, dict) and m.get("name")]
+        if named:  # STEP material assignments (AP214/AP242), when the file has them
+            material = str(named[0])
+            attributes["step_materials"] = step_materials
         raw.parts.append(Part(
             name=product if k == 1 else f"{product}_{k}",
             vertices=v, faces=f, source=f"{path}:{'/'.join(trail)}",
-            material=None if material is None or GENERIC_MATERIAL.match(material) else material,
-            attributes={"product": product},
+            material=material, attributes=attributes,
         ))
     return raw
 

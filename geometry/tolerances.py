@@ -19,6 +19,10 @@ class GeometryTolerances:
         exceeds this times the smaller part's volume...
     overlap_volume_abs_m3 : ...and this absolute floor (tessellation noise of
         coincident faces is far below it).
+    step_linear_deflection / step_angular_deflection_rad : OpenCASCADE's
+        tessellation of STEP surfaces (chord deviation in the file's length unit,
+        and angle); finer values shrink the tessellation overlaps of screws in
+        holes at the cost of triangles.
     """
 
     merge_m: float = 1e-9
@@ -26,6 +30,8 @@ class GeometryTolerances:
     zero_volume_rel: float = 1e-9
     overlap_volume_rel: float = 1e-6
     overlap_volume_abs_m3: float = 1e-15
+    step_linear_deflection: float = 0.01
+    step_angular_deflection_rad: float = 0.5
 
 
 DEFAULT_TOLERANCES = GeometryTolerances()

@@ -44,6 +44,7 @@ def write_usd(assembly: Assembly, path: str | Path) -> Path:
     from pxr import Gf, Usd, UsdGeom, UsdShade, Vt
 
     path = Path(path)
+    check_parts(assembly)
     if path.suffix.lower() not in USD_SUFFIXES:
         raise InputError(path, f"USD output must end in {', '.join(USD_SUFFIXES)}")
     stage = Usd.Stage.CreateInMemory()
@@ -100,6 +101,7 @@ def write_glb(assembly: Assembly, path: str | Path) -> Path:
     import trimesh
 
     path = Path(path)
+    check_parts(assembly)
     scene = trimesh.Scene()
     scene.metadata["asmplan"] = {"name": assembly.name, "base_part": assembly.base_part}
     for index, part in enumerate(assembly.parts):
@@ -117,6 +119,18 @@ def write_glb(assembly: Assembly, path: str | Path) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return path
+
+
+def check_parts(assembly: Assembly) -> None:
+    """ValueError unless every part has vertices (n, 3) finite and faces (m, 3) indexing them."""
+    for p in assembly.parts:
+        if p.vertices.ndim != 2 or p.vertices.shape[1] != 3 or p.faces.ndim != 2 or p.faces.shape[1] != 3:
+            raise ValueError(f"part {p.name!r}: vertices must be (n, 3) and faces (m, 3), "
+                             f"got {p.vertices.shape} and {p.faces.shape}")
+        if not np.isfinite(p.vertices).all():
+            raise ValueError(f"part {p.name!r}: vertices must be finite")
+        if len(p.faces) and (p.faces.min() < 0 or p.faces.max() >= len(p.vertices)):
+            raise ValueError(f"part {p.name!r}: face indices must lie in 0..{len(p.vertices) - 1}")
 
 
 def usd_identifier(name: str) -> str:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from asmplan.geometry import Assembly, Part, load_assembly, part_stats, write_glb, write_usd
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 def _box(size, centre):
@@ -91,3 +93,36 @@ def test_atomic_write_leaves_no_partial_file(demo, tmp_path):
     bad = Assembly([Part("x", np.zeros((0, 3)), np.zeros((0, 3)))], name="x")
     write_usd(bad, tmp_path / "empty.usda")  # an empty assembly is still a valid stage
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.usda"]
+
+
+NAME = st.text(st.characters(codec="utf-8", exclude_categories=("Cs", "Cc")), min_size=1, max_size=12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(NAME, min_size=1, max_size=5, unique=True), st.sampled_from([".usda", ".glb"]))
+def test_round_trip_any_part_names(tmp_path_factory, names, suffix):
+    """Names USD cannot use as prim names (spaces, unicode, leading digits, clashes after
+    sanitising) come back exactly, in order."""
+    import trimesh
+
+    parts = []
+    for k, name in enumerate(names):
+        m = trimesh.creation.box((0.01, 0.01, 0.01))
+        m.apply_translation((0.02 * k, 0, 0))
+        parts.append(Part(name, m.vertices, m.faces, material=name[::-1]))
+    asm = Assembly(parts, name=names[0])
+    path = tmp_path_factory.mktemp("names") / f"a{suffix}"
+    (write_glb if suffix == ".glb" else write_usd)(asm, path)
+    back = load_assembly(path)
+    assert back.names == names
+    assert [p.material for p in back.parts] == [n[::-1] for n in names]
+    assert [f.code for f in back.findings if f.code != "kind_from_name"] == []
+
+
+def test_writers_check_shapes(tmp_path):
+    bad = Assembly([Part("p", np.zeros((3, 3)), np.array([[0, 1, 5]]))], name="bad")
+    with pytest.raises(ValueError, match="face indices must lie in 0..2"):
+        write_usd(bad, tmp_path / "bad.usda")
+    with pytest.raises(ValueError, match="face indices"):
+        write_glb(bad, tmp_path / "bad.glb")
+    assert list(tmp_path.iterdir()) == []
