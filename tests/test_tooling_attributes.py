@@ -178,3 +178,27 @@ def test_rectangular_nut_of_as1_is_not_taken_for_a_hexagon():
     f = sel.part("nut").facts
     assert f.values["type"] == "nut" and "head_type" not in f.values
     assert "head_type not given (needed by hex_head_open_end" in sel.findings[0].message
+
+
+def test_density_of_a_material_grade():
+    # gear9's sidecar names grades: steel_C45, aluminium_6061
+    box = trimesh.creation.box((0.01, 0.01, 0.01))
+    f = _facts(Assembly([_part("a", box, material="aluminium_6061"), _part("b", box.copy(), material="steel_C45")]))
+    assert f["a"].values["mass_kg"] == pytest.approx(1e-6 * 2700)
+    assert f["a"].derived["mass_kg"].endswith("of aluminium (for aluminium_6061)")
+    assert f["b"].values["mass_kg"] == pytest.approx(1e-6 * 7850)
+
+
+def test_gear9_nuts_measured_and_given_agree(samples_dir):
+    from asmplan.geometry import load_assembly
+
+    asm = load_assembly(samples_dir / "gear9" / "gear9.usda")
+    for p in asm.parts:  # forget the sidecar's head data: the mesh must give the same
+        if p.kind == "fastener":
+            p.attributes = {"fastener": {"type": "nut"}}
+    sel = select_tools(asm)
+    for nut in ("nut_8", "nut_9"):
+        ps = sel.part(nut)
+        assert ps.facts.values["head_size_1"] == 24.0  # the sidecar says head_size_1 = 24.0
+        assert ps.entries == {"open_end_wrench": ["open_end_wrench24"], "adjustable_wrench": ["adjustable_wrench2"]}
+    assert all(len(sel.part(n).choices) == 3 for n in ("shaft_1", "gear_3", "disc_6"))

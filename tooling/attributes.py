@@ -229,9 +229,11 @@ def _geometry(f: PartFacts, p: PartInfo, mesh: tuple[np.ndarray, np.ndarray] | N
                 f.set("enveloping_shape", shape, f"{why}; from {source}")
     if "mass_kg" not in v and volume:
         material = v.get("material")
-        rho = rules.density(material)
-        if rho is not None:
-            f.set("mass_kg", volume * rho, f"volume {volume:.4g} m^3 x density {rho:g} kg/m^3 of {material}")
+        found = rules.density_of(material)
+        if found is not None:
+            key, rho = found
+            of = material if symbol(material) == key else f"{key} (for {material})"
+            f.set("mass_kg", volume * rho, f"volume {volume:.4g} m^3 x density {rho:g} kg/m^3 of {of}")
         else:
             dm = rules.settings.default_material
             why = "no material given" if material is None else f"material {material!r} not in [densities]"

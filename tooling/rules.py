@@ -134,7 +134,23 @@ class Rules:
     path: Path | None = None
 
     def density(self, material: str | None) -> float | None:
-        return None if material is None else self.densities.get(symbol(material))
+        found = self.density_of(material)
+        return None if found is None else found[1]
+
+    def density_of(self, material: str | None) -> tuple[str, float] | None:
+        """(table entry, kg/m^3) for ``material``: the entry itself, else the longest entry
+        its name starts with (``steel_C45`` -> steel, ``aluminium_6061`` -> aluminium)."""
+        if material is None:
+            return None
+        m = symbol(material)
+        if m in self.densities:
+            return m, self.densities[m]
+        words = m.split("_")
+        for k in range(len(words) - 1, 0, -1):
+            key = "_".join(words[:k])
+            if key in self.densities:
+                return key, self.densities[key]
+        return None
 
 
 def default_rules_path() -> Path:
