@@ -39,6 +39,9 @@ log = logging.getLogger(__name__)
 
 #: iteration limit meaning "until the time or evaluation budget is spent"
 UNLIMITED = 2**62
+#: expansions allowed to the final search for a feasible answer (the dead-end
+#: memo makes it exhaustive on small problems; on big infeasible ones it must stop)
+FINAL_SEARCH_NODES = 200_000
 
 #: a callable giving the order in which to try the feasible next parts:
 #: ``order(placed, sequence_so_far, moves) -> list of part ids``
@@ -462,7 +465,9 @@ class IterativePlanner(Planner):
         best = run.best
         message = f"{self.name}: {run.iteration} iterations, {run.score.evaluations} evaluations"
         if not best.feasible:
-            fixed = repair(problem, best.sequence) or construct(problem, random_order(run.rng))
+            fixed = repair(problem, best.sequence, FINAL_SEARCH_NODES, run.frontier) or construct(
+                problem, random_order(run.rng), FINAL_SEARCH_NODES, run.frontier
+            )
             if fixed is not None:
                 repaired = run.score(fixed)
                 message += (
@@ -471,7 +476,10 @@ class IterativePlanner(Planner):
                 )
                 best = repaired
             else:
-                message += "; no feasible sequence found (the problem may have none)"
+                message += (
+                    "; no feasible sequence found within the search bound (the problem may "
+                    "have none: the exact planner's diagnosis says why)"
+                )
         ev = run.score.evaluation(best.sequence)
         init = run.initial_best
         return Result(
