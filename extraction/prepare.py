@@ -183,25 +183,72 @@ def _boundary_loops(mesh: trimesh.Trimesh) -> list[np.ndarray]:
 
 
 def _fill_holes(mesh: trimesh.Trimesh, max_edges: int) -> int:
-    """Fan-fill simple boundary loops of at most ``max_edges`` edges; returns how many."""
+    """Close simple boundary loops of at most ``max_edges`` edges; returns how many.
+
+    A loop whose vertices are collinear is a T-junction (a vertex lying on a
+    neighbour's edge, common in CAD tessellations): the face on its long edge is
+    split at those vertices. Any other loop is fan-filled from its centroid.
+    """
     loops = [lp for lp in _boundary_loops(mesh) if len(lp) <= max_edges]
     if not loops:
         return 0
+    edge_face = {
+        (int(a), int(b)): int(f) for (a, b), f in zip(mesh.edges, mesh.edges_face, strict=True)
+    }
     verts = [mesh.vertices]
-    faces = [mesh.faces]
+    faces = mesh.faces.copy()
+    drop: set[int] = set()
+    new_faces = []
     n = len(mesh.vertices)
     for lp in loops:
+        split = _t_junction(mesh.vertices, faces, lp, edge_face)
+        if split is not None:
+            f, fan = split
+            if f in drop:
+                continue  # two junctions on one face: leave it open rather than guess
+            drop.add(f)
+            new_faces.append(fan)
+            continue
         c = mesh.vertices[lp].mean(axis=0)
         verts.append(c[None, :])
         # boundary edges run a->b in the existing faces' winding; the cap runs b->a
         a = lp
         b = np.roll(lp, -1)
-        faces.append(np.column_stack([b, a, np.full(len(lp), n)]))
+        new_faces.append(np.column_stack([b, a, np.full(len(lp), n)]))
         n += 1
+    keep = np.array([k not in drop for k in range(len(faces))], dtype=bool)
     mesh.vertices = np.vstack(verts)
-    mesh.faces = np.vstack(faces)
+    mesh.faces = np.vstack([faces[keep], *new_faces]) if new_faces else faces[keep]
     _clean(mesh)
     return len(loops)
+
+
+def _t_junction(
+    vertices: np.ndarray, faces: np.ndarray, loop: np.ndarray, edge_face: dict[tuple[int, int], int]
+) -> tuple[int, np.ndarray] | None:
+    """(face to replace, faces replacing it) when ``loop`` is a collinear T-junction sliver."""
+    pts = vertices[loop]
+    nxt = np.roll(loop, -1)
+    lengths = np.linalg.norm(vertices[nxt] - pts, axis=1)
+    k = int(np.argmax(lengths))
+    a, b = int(loop[k]), int(nxt[k])
+    ab = vertices[b] - vertices[a]
+    L = float(np.linalg.norm(ab))
+    if L <= 0:
+        return None
+    off = np.linalg.norm(np.cross(pts - vertices[a], ab / L), axis=1)
+    if off.max() > 1e-4 * L:
+        return None  # a real hole, not a sliver
+    f = edge_face.get((a, b))
+    if f is None:
+        return None
+    tri = [int(x) for x in faces[f]]
+    c = next(x for x in tri if x not in (a, b))
+    # loop runs a -> b -> m1 -> ... -> a; along the face's edge a -> b the junction
+    # vertices come in reverse loop order
+    rest = list(np.roll(loop, -(k + 2))[: len(loop) - 2])[::-1]
+    chain = [a, *[int(x) for x in rest], b]
+    return f, np.array([[p, q, c] for p, q in zip(chain[:-1], chain[1:], strict=True)])
 
 
 def _orient_outward(mesh: trimesh.Trimesh) -> bool:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .blocking import MethodOutput
+from .blocking import MethodOutput, frame
 from .prepare import PreparedPart
 from .tolerances import Tolerances
 
@@ -53,8 +53,34 @@ def overlap_volume(a: PreparedPart, b: PreparedPart) -> float:
     return float((ma ^ mb).volume())
 
 
-def _sweep_hits(a, b, d: np.ndarray, thr_m3: float) -> bool:
-    """Does solid ``a`` translated along unit ``d`` meet solid ``b`` in more than ``thr_m3``?"""
+def _solid_part(m, contact_m: float):
+    """``m`` without the components thinner than half the contact tolerance.
+
+    A difference of parts whose faces coincide leaves zero-thickness slivers
+    (flat skins of the subtracted faces); they are not material. Mean thickness
+    is ``2 V / S`` (a slab of thickness t has V = t S / 2).
+    """
+    import manifold3d as mf
+
+    keep = [c for c in m.decompose() if 2.0 * c.volume() > 0.5 * contact_m * c.surface_area()]
+    if not keep:
+        return mf.Manifold()
+    return keep[0] if len(keep) == 1 else mf.Manifold.compose(keep)
+
+
+def _thickness_behind(m, point: np.ndarray, d: np.ndarray, back: np.ndarray) -> float:
+    """Depth of solid ``m`` behind a point on its boundary, looking along ``-d``."""
+    for hit in m.ray_cast(tuple(point), tuple(point - back)):
+        if float(np.dot(hit.normal, d)) < 0.0:
+            return float(hit.distance) * float(np.linalg.norm(back))  # distance: segment fraction
+    return 0.0
+
+
+def _sweep_hits(a, b, d: np.ndarray, thr_m3: float, min_thickness: float = 0.0) -> bool:
+    """Does solid ``a`` translated along unit ``d`` meet solid ``b`` in more than ``thr_m3``?
+
+    Faces of ``a`` with less than ``min_thickness`` of ``a`` behind them are not swept.
+    """
     import manifold3d as mf
 
     if a.is_empty() or b.is_empty():
@@ -66,6 +92,11 @@ def _sweep_hits(a, b, d: np.ndarray, thr_m3: float) -> bool:
     reach = float((vb @ d).max() - (v @ d).min())
     if reach <= 0.0:
         return False
+    # shadows on the plane normal to d must overlap in area for any sweep to meet
+    u, w = frame(d)
+    pa, pb = v @ np.column_stack([u, w]), vb @ np.column_stack([u, w])
+    if np.any(np.minimum(pa.max(0), pb.max(0)) - np.maximum(pa.min(0), pb.min(0)) <= 0.0):
+        return False
     tri = v[f]
     nrm = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     area2 = np.linalg.norm(nrm, axis=1)
@@ -73,17 +104,25 @@ def _sweep_hits(a, b, d: np.ndarray, thr_m3: float) -> bool:
     if not front.any():
         return False
     step = (reach * 1.01) * d
-    prisms = []
+    back = 2.0 * reach * d
+    # each prism is met separately: a blocking face usually shows up early, and
+    # small booleans are cheaper than one union of prisms sharing faces
+    bbox = b.bounding_box()
+    blo, bhi = np.asarray(bbox[:3]), np.asarray(bbox[3:])
+    total = 0.0
     for t in tri[front]:
-        h = mf.Manifold.hull_points(
-            np.ascontiguousarray(np.vstack([t, t + step]), dtype=np.float64)
-        )
-        if not h.is_empty():
-            prisms.append(h)
-    if not prisms:
-        return False
-    swept = mf.Manifold.batch_boolean(prisms, mf.OpType.Add)
-    return float((swept ^ b).volume()) > thr_m3
+        pts = np.vstack([t, t + step])
+        if np.any(pts.min(0) >= bhi) or np.any(pts.max(0) <= blo):
+            continue
+        if min_thickness > 0.0 and _thickness_behind(a, t.mean(axis=0), d, back) <= min_thickness:
+            continue  # a zero-thickness skin left where subtracted faces coincided
+        h = mf.Manifold.hull_points(np.ascontiguousarray(pts, dtype=np.float64))
+        if h.is_empty():
+            continue
+        total += float((h ^ b).volume())
+        if total > thr_m3:
+            return True
+    return False
 
 
 def sweep_blocking(
@@ -110,13 +149,16 @@ def sweep_blocking(
                 np.all(bi[0] <= bj[1] + contact_m) and np.all(bj[0] <= bi[1] + contact_m)
             )
             a, b = solids[i], solids[j]
+            thin = 0.0
             if touching:
                 both = a ^ b
                 vol = float(both.volume())
-                if vol > 0.0:
+                if vol > thr:  # below: numerical noise of coincident faces
                     overlap_m3[(i, j)] = vol
-                    a, b = a - solids[j], b - solids[i]
+                    a = _solid_part(a - solids[j], contact_m)
+                    b = _solid_part(b - solids[i], contact_m)
+                    thin = 0.1 * contact_m  # subtraction may leave zero-thickness skins
             for k, d in enumerate(np.asarray(vectors, dtype=np.float64)):
-                ahead[k, i, j] = _sweep_hits(a, b, d, thr)
-                ahead[k, j, i] = _sweep_hits(b, a, d, thr)
+                ahead[k, i, j] = _sweep_hits(a, b, d, thr, thin)
+                ahead[k, j, i] = _sweep_hits(b, a, d, thr, thin)
     return MethodOutput(ahead, overlap_m3, notes)

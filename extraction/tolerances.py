@@ -39,7 +39,7 @@ class Tolerances:
 
     # blocking (extraction-A)
     open_part_fallback: str = "shell"  # open part that repair cannot close: "shell" or "convex_hull"
-    merge_rel: float = 1e-6  # repair: vertices closer than this x part diagonal are one (seams)
+    merge_rel: float = 1e-5  # repair: vertices closer than this x part diagonal are one (seams)
     ray_erosion_rel: float = 0.5  # ray bundle offset, x contact tolerance: wider slivers count
     ray_samples_per_pair: int = 256  # grid rays over a pair's projected overlap (plus face centroids)
     ray_centroids_per_part: int = 512  # face-centroid rays per part and pair, at most
