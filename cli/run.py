@@ -56,6 +56,7 @@ class _Progress:
 @click.option("--spawn", is_flag=True, help="Also stream the recording to a spawned rerun viewer.")
 @click.option("--connect", default=None, help="Also stream the recording to a viewer at this URL (rerun+http://HOST:PORT/proxy).")
 @click.option("--color-by", type=click.Choice(["kind", "material"]), default="kind", show_default=True, help="Part colours in the recording.")
+@click.option("--redesign", is_flag=True, help="Also apply the DFA merges to the geometry, re-extract and re-plan, and record both designs.")
 @click.option("--no-html", is_flag=True, help="Write report.md only.")
 @json_option
 def run(
@@ -70,6 +71,7 @@ def run(
     spawn: bool,
     connect: str | None,
     color_by: str,
+    redesign: bool,
     no_html: bool,
     as_json: bool,
 ) -> None:
@@ -87,7 +89,7 @@ def run(
 
     options = RunOptions(
         planner=planner, budget_s=budget_s, seed=seed, compare=not no_compare, objective_form=form,
-        dfa_case=int(dfa_case), spawn=spawn, connect=connect, html=not no_html, color_by=color_by,
+        dfa_case=int(dfa_case), spawn=spawn, connect=connect, html=not no_html, color_by=color_by, redesign=redesign,
     )
     from ..errors import InfeasibleError
 
@@ -114,6 +116,10 @@ def run(
             "stages": [{"name": s.name, "status": s.status, "seconds": round(s.seconds, 3), "message": s.message}
                        for s in result.stages],
             "warnings": result.warnings,
+            "redesign": None if result.redesign is None else {
+                "parts": result.redesign.model.names, "sequence": result.redesign.plan.sequence,
+                "totals": result.redesign.plan.totals, "optimal": result.redesign.plan.optimal,
+            },
         })
         return
     p = result.plan
@@ -131,7 +137,11 @@ def run(
             click.echo(f"note: stage {s.name} {s.status}: {s.message}", err=True)
     for w in result.warnings:
         click.echo(f"warning: {w}", err=True)
-    click.echo(f"wrote {result.outdir}/: " + ", ".join(sorted(v.name for v in result.files.values())))
+    if result.redesign is not None:
+        a = result.redesign.plan
+        click.echo(f"redesign: {result.redesign.model.n} parts (was {result.model.n}); planner {a.planner}: "
+                   + ", ".join(f"{k} {a.totals[k]:g}" for k in ("cost", "direction_changes", "tool_changes") if k in a.totals))
+    click.echo(f"wrote {result.outdir}/: " + ", ".join(sorted(str(v.relative_to(result.outdir)) for v in result.files.values())))
 
 
 @click.command()

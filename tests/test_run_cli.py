@@ -16,7 +16,7 @@ FILES = ("model.json", "plan.json", "recording.rrd", "animated.usda", "report.md
 def gear_run(samples_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "gear9"
     r = CliRunner().invoke(cli, ["run", str(samples_dir / "gear9" / "gear9.usda"), "-o", str(out),
-                                 "--budget-s", "2", "--json"])
+                                 "--budget-s", "2", "--redesign", "--json"])
     assert r.exit_code == 0, r.output
     return out, json.loads(r.stdout)
 
@@ -179,3 +179,32 @@ def test_run_dfa_result_is_in_plan_and_dfa_json(gear_run):
     assert d["cases"]["2"]["levels"] >= d["cases"]["1"]["levels"]
     md = (out / "report.md").read_text()
     assert f"Levels 8 -> **{d['cases']['1']['levels']}**" in md
+
+
+def test_run_redesign_is_planned_and_recorded_beside_the_original(gear_run):
+    import asmplan.dfa as dfa
+    from asmplan.geometry import load_assembly
+    from asmplan.model import Model
+    from asmplan.plan import Plan
+    from rerun.chunk import RrdReader
+
+    out, info = gear_run
+    plan = Plan.load(out / "plan.json")
+    if not hasattr(dfa, "redesign") or not plan.merges:
+        assert info["redesign"] is None and not (out / "redesign").exists()
+        return
+    merged = ["+".join(g) for g in plan.merges]
+    after_model = Model.load(out / "redesign" / "model.json")
+    after_plan = Plan.load(out / "redesign" / "plan.json")
+    after_asm = load_assembly(out / "redesign" / "assembly.usda")
+    assert after_model.n == 9 - sum(len(g) - 1 for g in plan.merges) == len(after_asm.parts)
+    assert set(merged) <= set(after_model.names) and sorted(after_plan.sequence) == sorted(after_model.names)
+    assert after_plan.feasible and info["redesign"]["sequence"] == after_plan.sequence
+    assert (out / "redesign" / "animated.usda").is_file()
+    ents = {c.entity_path for c in RrdReader(out / "recording.rrd").stream()}
+    for name in merged:
+        assert "/redesign/world/parts/" + name.replace("+", "\\+") in ents
+    assert f"/{plan.planner}/world/parts/{plan.merges[0][0]}" in ents
+    md = (out / "report.md").read_text()
+    assert "## Redesign: before and after the DFA merges" in md
+    assert f"| parts | 9 | {after_model.n} |" in md

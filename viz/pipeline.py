@@ -57,6 +57,8 @@ class RunOptions:
         proved optimality (for the report's comparison)
     dfa_case : seed 001's DFA case (1 or 2)
     color_by : part colours in the recording, "kind" or "material"
+    redesign : apply the DFA merges to the geometry (mesh union), extract and
+        plan the redesigned assembly too, and record both designs side by side
     """
 
     planner: str = "auto"
@@ -70,6 +72,7 @@ class RunOptions:
     connect: str | None = None
     html: bool = True
     color_by: str = "kind"
+    redesign: bool = False
 
 
 @dataclass
@@ -92,6 +95,16 @@ class RunResult:
     stages: list[StageReport] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     dfa: Any = None
+    redesign: Redesigned | None = None
+
+
+@dataclass
+class Redesigned:
+    """The design with the DFA merges applied, extracted and planned like the original."""
+
+    assembly: Assembly
+    model: Model
+    plan: Plan
 
 
 def _missing(err: ImportError, what: str) -> bool:
@@ -141,15 +154,33 @@ def _extract(assembly: Assembly, stages: _Stages) -> Model:
         raise
 
 
-def _tools(model: Model, assembly: Assembly, stages: _Stages) -> Model:
+def _tools(model: Model, assembly: Assembly, stages: _Stages, name: str = "tools") -> Model:
     try:
         from ..tooling import select_tools
     except ImportError as err:
-        stages.skip("tools", f"tooling stage not available ({err}): plans carry no tools")
+        stages.skip(name, f"tooling stage not available ({err}): plans carry no tools")
         return model
     # The meshes let shape rules (gripper span, head size) measure the parts.
     meshes = {p.name: (p.vertices, p.faces) for p in assembly.parts}
-    return stages.run("tools", lambda: select_tools(model, meshes=meshes).apply(model))
+    return stages.run(name, lambda: select_tools(model, meshes=meshes).apply(model))
+
+
+def _redesign(assembly: Assembly, plan: Plan, options: RunOptions, stages: _Stages, warnings: list[str]) -> Redesigned | None:
+    if not plan.merges:
+        stages.skip("redesign", "DFA proposed no merges: nothing to redesign")
+        return None
+    try:
+        from ..dfa import redesign
+    except ImportError as err:
+        stages.skip("redesign", f"DFA redesign not available ({err})")
+        return None
+    after = stages.run("redesign", lambda: redesign(assembly, plan.merges))
+    model = stages.run("redesign: extract", lambda: _extract(after, stages))
+    model = _tools(model, after, stages, "redesign: tools")
+    # The same planner choice as the original design, without the comparison runs.
+    same = RunOptions(**{**options.__dict__, "compare": False})
+    after_plan, _ = stages.run("redesign: plan", lambda: _plan(model, same, stages, warnings))
+    return Redesigned(after, model, after_plan)
 
 
 def _plan(model: Model, options: RunOptions, stages: _Stages, warnings: list[str]) -> tuple[Plan, list[Plan]]:
@@ -232,7 +263,7 @@ def run_pipeline(
     """Run every stage on the CAD file ``source`` and write the results into ``outdir`` (atomic)."""
     from ..geometry import load_assembly
     from .report import plot_convergence, write_report
-    from .rerun_log import record
+    from .rerun_log import RecordedPlan, record
     from .steps import VizOptions
     from .usd_anim import write_animated_usd
 
@@ -247,6 +278,7 @@ def run_pipeline(
     for p in plans:
         if p is not plan:
             p.merges = []
+    after = _redesign(assembly, plan, options, stages, warnings) if options.redesign else None
     outdir = Path(outdir)
     files: dict[str, Path] = {}
 
@@ -262,8 +294,12 @@ def run_pipeline(
                 files["plans"] = outdir / "plans"
             ordered = [plan] + [p for p in plans if p is not plan]
             labels = [p.planner for p in ordered]  # one run per planner: unique
+            recorded: list[Any] = list(ordered)
+            if after is not None:
+                _write_redesign(tmp / "redesign", after, files, outdir)
+                recorded.append(RecordedPlan(after.plan, "redesign", after.assembly, after.model))
             rec = record(
-                tmp / "recording.rrd", assembly, model, ordered, labels=labels,
+                tmp / "recording.rrd", assembly, model, recorded, labels=labels + (["redesign"] if after else []),
                 options=VizOptions(color_by=options.color_by), spawn=options.spawn, connect=options.connect,
                 progress=lambda s, f: stages.tick("write: recording", f),
             )
@@ -286,7 +322,9 @@ def run_pipeline(
             rep = write_report(
                 tmp / "report.md", model, ordered, assembly=assembly, labels=labels, dfa=dfa,
                 convergence_png="convergence.png" if png is not None else None,
-                files={k: v.name for k, v in files.items()}, notes=notes, html_too=options.html,
+                files={k: str(v.relative_to(outdir)) for k, v in files.items()}, notes=notes,
+                extra=_redesign_blocks(plan, model, dfa, after, options) if after is not None else None,
+                html_too=options.html,
             )
             files["report"] = outdir / "report.md"
             if rep.html is not None:
@@ -294,7 +332,49 @@ def run_pipeline(
 
     stages.run("write", write)
     _readable(outdir)
-    return RunResult(outdir, plan, plans, model, files, stages.reports, warnings, dfa)
+    return RunResult(outdir, plan, plans, model, files, stages.reports, warnings, dfa, after)
+
+
+def _write_redesign(folder: Path, after: Redesigned, files: dict[str, Path], outdir: Path) -> None:
+    from ..geometry import write_usd
+    from .usd_anim import write_animated_usd
+
+    folder.mkdir()
+    write_usd(after.assembly, folder / "assembly.usda")
+    after.model.save(folder / "model.json")
+    after.plan.save(folder / "plan.json")
+    write_animated_usd(folder / "animated.usda", after.assembly, after.plan, model=after.model)
+    for role, name in (("redesign_assembly", "assembly.usda"), ("redesign_model", "model.json"),
+                       ("redesign_plan", "plan.json"), ("redesign_animated_usd", "animated.usda")):
+        files[role] = outdir / "redesign" / name
+
+
+def _redesign_blocks(plan: Plan, model: Model, dfa: Any, after: Redesigned, options: RunOptions) -> list[Any]:
+    """Before/after table and the redesigned sequence, for the report."""
+    from .report import Block, sequence_blocks
+
+    def row(label: str, f: Callable[[Plan, Model], Any]) -> list[str]:
+        return [label, str(f(plan, model)), str(f(after.plan, after.model))]
+
+    def total(key: str) -> Callable[[Plan, Model], Any]:
+        return lambda p, m: "" if key not in p.totals else f"{p.totals[key]:g}"
+
+    levels_before = getattr((dfa or {}).get(options.dfa_case), "levels", None)
+    rows = [
+        row("parts", lambda p, m: m.n),
+        row("assembly levels (n - 1)", lambda p, m: m.n - 1),
+        row("planner", lambda p, m: p.planner + (" (proven optimal)" if p.optimal else "")),
+        row("feasible", lambda p, m: p.feasible),
+        row("cost", total("cost")),
+        row("direction changes", total("direction_changes")),
+        row("tool changes", total("tool_changes")),
+        row("time s", total("time_s")),
+    ]
+    text = (f"The DFA merges ({'; '.join(', '.join(g) for g in plan.merges)}) applied to the geometry by mesh "
+            f"union, then extracted and planned again. Level reduction predicted {levels_before} levels.")
+    return [Block("h2", "Redesign: before and after the DFA merges"), Block("p", text),
+            Block("table", header=["", "before", "after"], rows=rows),
+            *sequence_blocks("Sequence: redesign", after.plan, after.assembly, after.model)]
 
 
 def _readable(folder: Path) -> None:

@@ -123,8 +123,10 @@ def build_report(
     convergence_png: str | None = None,
     files: dict[str, str] | None = None,
     notes: list[str] | None = None,
+    extra: list[Block] | None = None,
 ) -> list[Block]:
-    """The report's blocks. ``files`` maps a description to a file name beside the report."""
+    """The report's blocks. ``files`` maps a description to a file name beside the report;
+    ``extra`` blocks follow the plan comparison (e.g. a redesign study)."""
     plans = list(plans)
     names_l = plan_labels(plans, labels)
     title = (model.name if model is not None and model.name else None) or (assembly.name if assembly else "") or "assembly"
@@ -148,20 +150,9 @@ def build_report(
         ])
     out.append(Block("table", header=["plan", "planner", "feasible", "optimal", "gap", "cost", "direction changes",
                                       "tool changes", "time s", "planning s", "iterations"], rows=rows))
+    out += list(extra or [])
     for name, p in zip(names_l, plans, strict=True):
-        out.append(Block("h2", f"Sequence: {name}"))
-        if p.message:
-            out.append(Block("p", p.message))
-        views = step_views(p, assembly, model)
-        rows = []
-        for sv in views:
-            blocked = "; ".join(f"{d}: {', '.join(b)}" for d, b in sv.blockers.items())
-            rows.append([
-                str(sv.index + 1), sv.part, sv.kind, sv.direction, sv.tool or "", sv.tool_kind or "", _fmt(sv.time_s),
-                "yes" if sv.direction_change else "", "yes" if sv.tool_change else "", blocked,
-            ])
-        out.append(Block("table", header=["step", "part", "kind", "direction", "tool", "tool kind", "time s",
-                                          "direction change", "tool change", "placed parts blocking it"], rows=rows))
+        out += sequence_blocks(f"Sequence: {name}", p, assembly, model)
     if convergence_png:
         out += [Block("h2", "Convergence"), Block("img", convergence_png)]
 
@@ -190,6 +181,23 @@ def build_report(
         if model.findings:
             out.append(Block("h3", "Findings"))
             out.append(Block("list", items=[f"{f.code}: {f.message}" for f in model.findings]))
+    return out
+
+
+def sequence_blocks(title: str, plan: Plan, assembly: Assembly | None, model: Model | None) -> list[Block]:
+    """A heading, the planner's message and the step table of one plan."""
+    out = [Block("h2", title)]
+    if plan.message:
+        out.append(Block("p", plan.message))
+    rows = []
+    for sv in step_views(plan, assembly, model):
+        blocked = "; ".join(f"{d}: {', '.join(b)}" for d, b in sv.blockers.items())
+        rows.append([
+            str(sv.index + 1), sv.part, sv.kind, sv.direction, sv.tool or "", sv.tool_kind or "", _fmt(sv.time_s),
+            "yes" if sv.direction_change else "", "yes" if sv.tool_change else "", blocked,
+        ])
+    out.append(Block("table", header=["step", "part", "kind", "direction", "tool", "tool kind", "time s",
+                                      "direction change", "tool change", "placed parts blocking it"], rows=rows))
     return out
 
 
@@ -289,12 +297,14 @@ def write_report(
     convergence_png: str | None = None,
     files: dict[str, str] | None = None,
     notes: list[str] | None = None,
+    extra: list[Block] | None = None,
     html_too: bool = True,
 ) -> ReportFiles:
     """Write the report to ``path`` (Markdown) and beside it ``.html``; both atomic."""
     path = Path(path)
     blocks = build_report(
-        model, plans, assembly=assembly, labels=labels, dfa=dfa, convergence_png=convergence_png, files=files, notes=notes
+        model, plans, assembly=assembly, labels=labels, dfa=dfa, convergence_png=convergence_png, files=files,
+        notes=notes, extra=extra,
     )
     with atomic_path(path, suffix=".md") as tmp:
         tmp.write_text(render_markdown(blocks), encoding="utf-8")
