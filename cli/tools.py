@@ -23,10 +23,12 @@ from .common import echo_json, json_option, table
               help="For a CAD file: run extraction first, so contacts and tool access feed the rules.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
               help="Write the model with the selection (model.tools) here, for the planner.")
+@click.option("--strict", is_flag=True,
+              help="Exit with status 1 when some part has no tool or gripper (the output is still written).")
 @json_option
 def tools(source: Path, catalogue: Path | None, rules: Path | None, attributes: Path | None,
           explain: tuple[str, ...],
-          extract: bool, output: Path | None, as_json: bool) -> None:
+          extract: bool, output: Path | None, strict: bool, as_json: bool) -> None:
     """Select every suitable tool and gripper for each part, with fastening times.
 
     SOURCE is a model.json, a parts.toml of part attributes (no geometry), or a
@@ -50,8 +52,10 @@ def tools(source: Path, catalogue: Path | None, rules: Path | None, attributes: 
             raise click.BadParameter(str(err.args[0]), param_hint="--explain") from None
     if output is not None:
         selection.apply().save(output)
+    gaps = [f.parts[0] for f in selection.findings if f.code in ("no_tool", "no_gripper")]
     if as_json:
         echo_json(selection.to_dict())
+        _strict(strict, gaps)
         return
     rows = []
     for p in selection.parts:
@@ -70,3 +74,11 @@ def tools(source: Path, catalogue: Path | None, rules: Path | None, attributes: 
         click.echo("\n".join(p.trace))
     if output is not None:
         click.echo(f"wrote {output}")
+    _strict(strict, gaps)
+
+
+def _strict(strict: bool, gaps: list[str]) -> None:
+    from ..errors import AsmplanError
+
+    if strict and gaps:  # main() prints it as one error line, exit status 1
+        raise AsmplanError(f"{len(gaps)} part(s) without a tool or gripper: {', '.join(gaps)}")

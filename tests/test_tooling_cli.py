@@ -103,3 +103,18 @@ def test_bad_parts_file(tmp_path, capsys):
     bad.write_text('[parts.a]\nkind = "widget"\n')
     code, _, err = _run(["tools", str(bad)], capsys)
     assert code != 0 and err.startswith(f"error: {bad}:2: [parts.a]: kind must be functional or fastener")
+
+
+def test_strict_fails_on_gaps_but_still_writes(tmp_path, capsys):
+    parts = tmp_path / "parts.toml"
+    parts.write_text('[parts.base]\nkind = "functional"\nmass_kg = 0.2\nenveloping_shape = "prismatic"\n'
+                     'dimensions_mm = [50, 40, 30]\n'
+                     '[parts.s]\nkind = "fastener"\nfastener = { type = "screw", head_type = "torx", head_size_1 = 20 }\n')
+    out = tmp_path / "m.json"
+    code, stdout, err = _run(["tools", str(parts), "--strict", "-o", str(out)], capsys)
+    assert code == 1
+    assert err == "error: 1 part(s) without a tool or gripper: s\n"
+    assert "s     tool     NO TOOL" in stdout
+    assert Model.load(out).tools == {"base": Model.load(out).tools["base"], "s": []}
+    code, _, _ = _run(["tools", str(parts)], capsys)
+    assert code == 0

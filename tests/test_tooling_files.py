@@ -14,6 +14,8 @@ from asmplan.tooling import (
     load_rules,
     select_tools,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 TOOL = '''[[tool]]
 number = 1
@@ -156,3 +158,39 @@ def test_cli_one_line_error_and_exit_code(tmp_path, samples_dir, capsys):
     assert err.count("\n") == 1
     assert err.startswith(f"error: {bad}:9: [[tool]] #1: unknown field 'max_torqe'")
     assert not out.exists()  # no half-written output
+
+
+_EDITS = st.lists(
+    st.tuples(st.sampled_from(["delete", "swap", "char"]), st.integers(0, 10_000), st.sampled_from(
+        ['"', "=", "[", "]", "-1", "true", "x", "{", ",", "[[tool]]", "0", '"hex"', "3.5", "[]"])),
+    min_size=1, max_size=4)
+
+
+def _mutate(text: str, edits) -> str:
+    lines = text.splitlines()
+    for kind, pos, token in edits:
+        k = pos % len(lines)
+        if kind == "delete":
+            del lines[k]
+        elif kind == "swap":
+            j = (k + 1) % len(lines)
+            lines[k], lines[j] = lines[j], lines[k]
+        else:
+            line = lines[k]
+            c = pos % (len(line) + 1)
+            lines[k] = line[:c] + token + line[c + 1:]
+    return "\n".join(lines) + "\n"
+
+
+@settings(max_examples=40, deadline=None)
+@given(_EDITS, st.booleans())
+def test_any_mangled_file_loads_or_fails_with_a_catalogue_error(tmp_path_factory, edits, is_catalogue):
+    source = default_catalogue_path() if is_catalogue else default_rules_path()
+    loader = load_catalogue if is_catalogue else load_rules
+    path = tmp_path_factory.mktemp("fuzz") / "mangled.toml"
+    path.write_text(_mutate(source.read_text(), edits))
+    try:
+        loader(path)
+    except CatalogueError as err:
+        assert str(err).startswith(str(path))
+        assert "\n" not in str(err)
