@@ -93,7 +93,7 @@ def test_bad_inputs_are_one_line_errors(capsys, samples_dir, tmp_path):
         (["--weights", "speed=1"], "valid terms"),
         (["--weights", "tool_changes=x"], "is not a number"),
         (["--objective", "best"], "valid forms"),
-        (["--param", "beam=2"], "valid: dive_nodes"),
+        (["--param", "beam=2"], "valid: method="),
     ]:
         code, _, err = _run(capsys, "plan", model, *args)
         assert code != 0 and err.count("\n") == 1 and needle in err, (args, err)

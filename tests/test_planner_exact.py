@@ -165,6 +165,8 @@ def test_exact_agrees_with_brute_force(case):
         assert err.value.diagnosis is not None
         return
     best = min(evaluate(problem, objective, s).cost for s in feas)
+    dp = solve(problem, objective, "exact", params={"method": "dp"})
+    assert dp.optimal is True and dp.evaluation.cost == pytest.approx(best, abs=1e-9)
     r = solve(problem, objective, "exact")
     assert r.optimal is True
     assert problem.is_feasible(r.sequence)
@@ -240,7 +242,7 @@ def _chain_problem(n: int, seed: int) -> Problem:
 
 
 def test_state_budget_gives_a_bound_and_a_gap():
-    p = _chain_problem(16, 0)
+    p = _chain_problem(18, 0)
     o = Objective("weighted")
     r = solve(p, o, "exact", Budget(max_states=600))
     assert p.is_feasible(r.sequence)
@@ -250,13 +252,17 @@ def test_state_budget_gives_a_bound_and_a_gap():
     assert r.lower_bound <= full.evaluation.cost + 1e-9 <= r.evaluation.cost + 1e-9
     assert r.optimal is False and r.gap > 0 and "state budget of 600 states" in r.message
     assert r.extra["states_expanded"] < full.extra["states_expanded"]
+    dp = solve(p, o, "exact", Budget(max_states=600), params={"method": "dp"})
+    assert dp.optimal is False and "state budget" in dp.message
+    assert dp.lower_bound <= full.evaluation.cost + 1e-9 <= dp.evaluation.cost + 1e-9
+    assert p.is_feasible(dp.sequence)
 
 
 def test_unknown_planner_and_parameter():
     p = _chain_problem(3, 0)
     with pytest.raises(PlanningError, match="valid planners: .*exact"):
         solve(p, Objective(), "nope")
-    with pytest.raises(PlanningError, match="valid: dive_nodes"):
+    with pytest.raises(PlanningError, match="valid: method="):
         solve(p, Objective(), "exact", params={"beam": 3})
 
 
