@@ -67,6 +67,9 @@ def tools(source: Path, catalogue: Path | None, rules: Path | None, attributes: 
             "/".join(f"{t:g}" for t in times) or "-", ", ".join(rules_used),
         ])
     click.echo(table(rows, ["no.", "part", "kind", "tools / grippers", "time (s)", "rule"]))
+    n_f = sum(p.kind == "tool" for p in selection.parts)
+    click.echo(f"{len(selection.parts)} parts ({n_f} fasteners, {len(selection.parts) - n_f} functional): "
+               + (f"{len(gaps)} without a tool or gripper" if gaps else "every part has a tool or gripper"))
     for f in selection.findings:
         click.echo(f"{f.code}: {f.message}")
     for p in wanted:

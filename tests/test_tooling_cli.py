@@ -34,6 +34,7 @@ def test_table(parts_toml, capsys):
     assert [c.strip() for c in _row(out, "standoff_1")][3:5] == ["open_end_wrench, adjustable_wrench", "-"]
     assert "2_finger_adaptive_gripper, 2_finger_parallel_gripper, 3_finger_adaptive_gripper" in _row(out, "motor")[3]
     assert "no_fastening_time: standoff_1" in out
+    assert "12 parts (6 fasteners, 6 functional): every part has a tool or gripper" in out
 
 
 def test_explain_shows_the_fired_rule(parts_toml, capsys):
@@ -80,8 +81,9 @@ def test_attributes_merged_into_a_model(parts_toml, samples_dir, tmp_path, capsy
     assert code == 0
     m, original = Model.load(out), Model.load(src)
     assert (m.precedence == original.precedence).all()  # the rest of the model is kept
-    assert {k: {c.name for c in v} for k, v in m.tools.items()} == {
-        k: {c.name for c in v} for k, v in original.tools.items()}  # Table 2 as typed by the planner
+    # Table 2 as the planner typed it: the same families and times, part by part
+    assert {k: {(c.name, c.time_s) for c in v} for k, v in m.tools.items()} == {
+        k: {(c.name, c.time_s) for c in v} for k, v in original.tools.items()}
 
 
 def test_json(parts_toml, capsys):
