@@ -30,6 +30,7 @@ COMMANDS: dict[str, str] = {
     "redesign": "dfa:redesign",
     "record": "run:record",
     "run": "run:run",
+    "batch": "batch:batch",
 }
 
 
