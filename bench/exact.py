@@ -227,9 +227,9 @@ def main() -> None:
     sizes = [10, 20, 30] if args.quick else [10, 20, 30, 40, 50, 60]
     bench_generated(
         sizes,
-        [2, 3] if args.quick else [2, 3, 4],
-        2 if args.quick else 3,
-        10.0 if args.quick else 30.0,
+        [2, 3],
+        2,
+        10.0 if args.quick else 20.0,
     )
 
 
