@@ -220,7 +220,11 @@ def _geometry(f: PartFacts, p: PartInfo, mesh: tuple[np.ndarray, np.ndarray] | N
         if "dimensions_mm" not in v:
             f.set("dimensions_mm", [round(float(x) * 1e3, 3) for x in extents], source)
         if "grip_width_mm" not in v:
-            f.set("grip_width_mm", round(float(extents[-1]) * 1e3, 3), f"smallest extent ({source})")
+            given = v.get("dimensions_mm") if "dimensions_mm" not in f.derived else None
+            if isinstance(given, list) and given and all(isinstance(x, (int, float)) for x in given):
+                f.set("grip_width_mm", float(min(given)), "smallest of the given dimensions_mm")
+            else:
+                f.set("grip_width_mm", round(float(extents[-1]) * 1e3, 3), f"smallest extent ({source})")
         if "enveloping_shape" not in v:
             if round_given:
                 f.set("enveloping_shape", "cylindrical", "dimensions_mm given as [diameter, length]")
