@@ -1,0 +1,72 @@
+"""asmplan dfa / asmplan redesign through click's CliRunner and the console entry point."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from asmplan.cli.main import cli, main
+from click.testing import CliRunner
+from dfa_gear9 import GEAR9, gear9_model
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("dfa") / "gear9.model.json"
+    gear9_model().save(path)
+    return path
+
+
+def test_dfa_sequence_case2_json(model_file):
+    r = CliRunner().invoke(cli, ["dfa", str(model_file), "--case", "2", "--sequence", "1-2-3-4-5-6-7-9-8",
+                                 "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    red = d["cases"]["2"]["sequences"][0]
+    assert red["notation"] == "1-(2-3)-4-5-6-7-9-8" and red["levels"] == 7
+    assert d["minimum_parts"]["theoretical_minimum"] == 6
+
+
+def test_dfa_table_and_given_directions(model_file):
+    # seed 001 numbering for the directions, as in Table 2 row 1
+    r = CliRunner().invoke(cli, ["dfa", str(model_file), "--case", "1", "--sequence", "1-2-3-4-5-6-7-9-8",
+                                 "--directions", "4-4-4-4-3-4-3-4"])
+    assert r.exit_code == 0, r.output
+    assert "1-(2-3)-(4-5)-6-7-9-8" in r.output
+    assert "theoretical minimum parts 6 of 9" in r.output
+
+
+def test_dfa_fewest_levels_search(model_file):
+    r = CliRunner().invoke(cli, ["dfa", str(model_file), "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["cases"]["1"]["fewest"]["best"]["levels"] == 6
+    assert d["cases"]["2"]["fewest"]["best"]["levels"] == 7
+    assert d["cases"]["1"]["fewest"]["optimal"] is True
+
+
+def test_dfa_bad_sequence_is_one_line(model_file, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["dfa", str(model_file), "--sequence", "1-2-3"])
+    assert e.value.code != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and "each of the 9 parts" in err[0]
+
+
+def test_redesign_writes_usd_and_glb(tmp_path):
+    out = tmp_path / "r.usda"
+    r = CliRunner().invoke(cli, ["redesign", str(GEAR9), "--merge", "2,3", "-o", str(out), "--no-study", "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["parts"][1] == "bearing_2+gear_3" and len(d["parts"]) == 8
+    assert out.is_file() and out.with_suffix(".glb").is_file()
+
+
+def test_redesign_refuses_parts_that_do_not_touch(tmp_path, capsys):
+    out = tmp_path / "r.usda"
+    with pytest.raises(SystemExit) as e:
+        main(["redesign", str(GEAR9), "--merge", "6,7", "-o", str(out), "--no-study"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and "do not touch" in err and "\n" not in err
+    assert not out.exists()
