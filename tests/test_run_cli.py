@@ -139,11 +139,30 @@ def test_failed_run_keeps_the_previous_results(tmp_path):
     bad.write_bytes(b"solid nothing\nendsolid\n")
     out = tmp_path / "results"
     out.mkdir()
+    (out / "run.json").write_text("{}")
     (out / "plan.json").write_text("{}")
     r = CliRunner().invoke(cli, ["run", str(bad), "-o", str(out)])
     assert r.exit_code != 0
-    assert sorted(p.name for p in out.iterdir()) == ["plan.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["plan.json", "run.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["broken.stl", "results"]
+
+
+def test_run_never_replaces_a_folder_it_did_not_write(samples_dir, tmp_path):
+    mine = tmp_path / "my_documents"
+    mine.mkdir()
+    (mine / "thesis.txt").write_text("precious")
+    r = CliRunner().invoke(cli, ["run", str(samples_dir / "gear9" / "gear9.usda"), "-o", str(mine)])
+    assert r.exit_code != 0 and "run.json" in str(r.exception)
+    assert (mine / "thesis.txt").read_text() == "precious" and len(list(mine.iterdir())) == 1
+
+
+def test_run_manifest(gear_run):
+    out, info = gear_run
+    manifest = json.loads((out / "run.json").read_text())
+    assert manifest["schema"] == "asmplan.run/1" and manifest["options"]["budget_s"] == 2.0
+    for role, name in manifest["files"].items():
+        assert (out / name).exists(), role
+    assert [s["name"] for s in manifest["stages"]][:2] == ["load", "extract"]
 
 
 def test_main_prints_one_error_line(tmp_path, capsys):

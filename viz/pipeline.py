@@ -2,9 +2,10 @@
 
 load -> extract -> select tools -> plan -> DFA -> write (model.json, plan.json,
 plans/<planner>.json, dfa.json, recording.rrd, animated.usda, convergence.png,
-report.md, report.html). The folder is written atomically
+report.md, report.html, run.json). The folder is written atomically
 (:func:`asmplan.fileio.atomic_dir`): a run that fails leaves no folder, and an
-existing folder is replaced only by a complete one.
+existing folder is replaced only by a complete one, and only when it is an
+earlier run's output (it holds ``run.json``) or empty.
 
 Planner ``auto``: the exact planner first, with half the time budget; its
 answer is taken when it proves optimality. The metaheuristics (every other
@@ -28,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import AsmplanError, PlanningError
+from ..errors import AsmplanError, InputError, PlanningError
 from ..fileio import atomic_dir, write_json
 
 if TYPE_CHECKING:
@@ -40,6 +41,8 @@ log = logging.getLogger(__name__)
 
 Progress = Callable[[str, float], None]
 STAGES = ("load", "extract", "tools", "plan", "dfa", "write")
+MANIFEST = "run.json"  # what ran, with which options, and which files it wrote
+MANIFEST_SCHEMA = "asmplan.run/1"
 
 
 class StageMissing(AsmplanError):
@@ -268,6 +271,8 @@ def run_pipeline(
     from .usd_anim import write_animated_usd
 
     options = options or RunOptions()
+    outdir = Path(outdir)
+    _check_outdir(outdir)
     stages = _Stages(progress)
     warnings: list[str] = []
     assembly = stages.run("load", lambda: load_assembly(source))
@@ -279,7 +284,6 @@ def run_pipeline(
         if p is not plan:
             p.merges = []
     after = _redesign(assembly, plan, options, stages, warnings) if options.redesign else None
-    outdir = Path(outdir)
     files: dict[str, Path] = {}
 
     def write() -> None:
@@ -329,6 +333,16 @@ def run_pipeline(
             files["report"] = outdir / "report.md"
             if rep.html is not None:
                 files["report_html"] = outdir / "report.html"
+            write_json(tmp / MANIFEST, {
+                "schema": MANIFEST_SCHEMA,
+                "source": str(source),
+                "options": {k: v for k, v in options.__dict__.items()},
+                "chosen_planner": plan.planner,
+                "files": {k: str(v.relative_to(outdir)) for k, v in files.items()},
+                "stages": [s.__dict__ for s in stages.reports] + [{"name": "write", "status": "done"}],
+                "warnings": warnings,
+            })
+            files["manifest"] = outdir / MANIFEST
 
     stages.run("write", write)
     _readable(outdir)
@@ -375,6 +389,17 @@ def _redesign_blocks(plan: Plan, model: Model, dfa: Any, after: Redesigned, opti
     return [Block("h2", "Redesign: before and after the DFA merges"), Block("p", text),
             Block("table", header=["", "before", "after"], rows=rows),
             *sequence_blocks("Sequence: redesign", after.plan, after.assembly, after.model)]
+
+
+def _check_outdir(outdir: Path) -> None:
+    """Refuse to replace a folder that is not an earlier run's output (it would be deleted)."""
+    if not outdir.exists():
+        return
+    if not outdir.is_dir():
+        raise InputError(outdir, "exists and is not a folder")
+    if any(outdir.iterdir()) and not (outdir / MANIFEST).is_file():
+        raise InputError(outdir, f"folder exists, is not empty and holds no {MANIFEST} from an earlier run; "
+                                 "choose a new output folder (a run replaces its whole output folder)")
 
 
 def _readable(folder: Path) -> None:
