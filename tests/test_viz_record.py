@@ -135,11 +135,25 @@ def test_merge_group_shares_one_colour(recorded):
     assert not [c for t, c in rows["/ga/world/parts/side"] if not t and c.get("Mesh3D:albedo_factor")]
 
 
-def test_blueprint_is_in_the_file(recorded):
+def test_blueprint_lays_out_3d_views_text_and_plots(recorded):
     from rerun.chunk import RrdReader
 
     out, _, _ = recorded
-    assert len(RrdReader(out).blueprints()) == 1
+    reader = RrdReader(out)
+    assert len(reader.blueprints()) == 1
+    views = set()
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in rb.schema.names:
+            kinds = rb.column("ViewBlueprint:class_identifier").to_pylist()
+            origins = rb.column("ViewBlueprint:space_origin").to_pylist()
+            views |= {(k[0], o[0]) for k, o in zip(kinds, origins, strict=True) if k and o}
+    assert views == {
+        ("3D", "ga/world"), ("3D", "sa/world"),
+        ("TextDocument", "ga/step"), ("TextDocument", "sa/step"),
+        ("TextLog", "ga/log"), ("TextLog", "sa/log"),
+        ("TimeSeries", "convergence"),
+    }
 
 
 def test_several_plans_with_their_own_assembly(tmp_path):
