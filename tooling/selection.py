@@ -227,6 +227,7 @@ def _select_part(f: PartFacts, cat: Catalogue, rules: Rules) -> PartSelection:
                 unmet.append(f"rule {rule.name}: {summarise_failure(bad, f.values, items, st)}")
             failed_rules.append(f"{kind} rule {rule.name}: fired but no {kind} passed its checks")
 
+    time_traces: dict[str, list[str]] = {}
     for family, hits in suitable.items():
         rule, why = fired[family]
         facts_t = {**f.values, "tool_type": family}
@@ -240,8 +241,14 @@ def _select_part(f: PartFacts, cat: Catalogue, rules: Rules) -> PartSelection:
         trace += [f"not used: {line}" for line in failed_rules]
         ps.choices.append(ToolChoice(name=family, kind=kind, time_s=None if best is None else best.time_s,
                                      rule=rule.name + ("" if best is None else f"; time: {best.name}"), trace=trace))
-        if family == next(iter(suitable)):
-            ps.trace += ttrace
+        time_traces[family] = ttrace
+    distinct = {tuple(t) for t in time_traces.values()}
+    if len(distinct) == 1:  # the time does not depend on the family: say it once
+        ps.trace += next(iter(time_traces.values()))
+    else:
+        for family, ttrace in time_traces.items():
+            ps.trace.append(f"time with {family}:")
+            ps.trace += ["  " + t for t in ttrace]
     if not ps.choices:
         code = "no_tool" if is_fastener else "no_gripper"
         if unmet:
