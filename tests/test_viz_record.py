@@ -151,6 +151,7 @@ def test_blueprint_lays_out_3d_views_text_and_plots(recorded):
     assert views == {
         ("3D", "ga/world"), ("3D", "sa/world"),
         ("TextDocument", "ga/step"), ("TextDocument", "sa/step"),
+        ("TextDocument", "ga/summary"), ("TextDocument", "sa/summary"),
         ("TextLog", "ga/log"), ("TextLog", "sa/log"),
         ("TimeSeries", "convergence"),
     }

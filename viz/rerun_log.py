@@ -105,17 +105,15 @@ def _normalise(
 
 
 def blueprint(labels: list[str], has_history: bool) -> Any:
-    """3D view(s) left; step document, text log and convergence plots right."""
+    """3D view(s) left; step documents and summaries (tabs), text log and convergence plots right."""
     import rerun.blueprint as rrb
 
     views3d = [rrb.Spatial3DView(origin=_entity(lb, "world"), name=f"{lb}: assembly") for lb in labels]
     left = views3d[0] if len(views3d) == 1 else (rrb.Horizontal(*views3d) if len(views3d) <= 3 else rrb.Tabs(*views3d))
     texts = [rrb.TextDocumentView(origin=_entity(lb, "step"), name=f"{lb}: step") for lb in labels]
+    texts += [rrb.TextDocumentView(origin=_entity(lb, "summary"), name=f"{lb}: summary") for lb in labels]
     logs = [rrb.TextLogView(origin=_entity(lb, "log"), name=f"{lb}: log") for lb in labels]
-    right: list[Any] = [
-        texts[0] if len(texts) == 1 else rrb.Tabs(*texts),
-        logs[0] if len(logs) == 1 else rrb.Tabs(*logs),
-    ]
+    right: list[Any] = [rrb.Tabs(*texts), logs[0] if len(logs) == 1 else rrb.Tabs(*logs)]
     if has_history:
         right.append(rrb.TimeSeriesView(origin="convergence", name="convergence (best, mean)"))
     return rrb.Blueprint(
