@@ -222,3 +222,30 @@ def test_fewest_levels_over_all_feasible_sequences(model, case, grouping, levels
     for s, _, _ in TABLE2.values():
         r = reduce_levels(model, seq_indices(model, s), options=DfaOptions(case=case, grouping=grouping))
         assert r.levels >= res.best.levels
+
+
+def test_feasible_sequence_count_differs_from_the_papers_352(model):
+    """Section 5: "SA technique generates 352 feasible assembly sequences".
+
+    On a geometry that reproduces Table 2, each side of the collar is a forced
+    stack (2-3-4-5-7-8 on +y, 6-9 on -y), so the feasible sequences are the
+    interleavings of the two: C(8, 2) = 28. The paper's 352 cannot come from
+    interference matrices consistent with its own Table 2 rows, all of which
+    start 1-2-3 and keep 2 < 3 < 4 < 5 < 7 < 8 and 6 < 9.
+    """
+    import math
+    from functools import cache
+
+    problem = Problem.from_model(model)
+
+    @cache
+    def count(mask: int) -> int:
+        if mask == problem.full:
+            return 1
+        return sum(count(mask | 1 << i) for i, _ in problem.feasible_moves(mask))
+
+    assert count(0) == math.comb(8, 2) == 28
+    for s, _, _ in TABLE2.values():
+        t = s.split("-")
+        stack = [x for x in t if x in "234578"]
+        assert stack == ["2", "3", "4", "5", "7", "8"] and t.index("6") < t.index("9")
