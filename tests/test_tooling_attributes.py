@@ -104,6 +104,14 @@ def test_contacts_and_directions_from_the_model():
     assert f["screw"].values["obstructed_access"] == "yes"
     assert f["screw"].derived["obstructed_access"] == "tool access: lid in the tool's path"
     assert f["screw"].values["securing_method"] == "screw_tightening"
+    # a fastener whose tool volume extraction swept and found clear
+    m.tool_access = []
+    m.extra = {"tool_volumes": {"screw": {"direction": [0.0, 0.0, 1.0]}}}
+    f = {x.name: x for x in derive(m, RULES)}
+    assert f["screw"].values["obstructed_access"] == "no"
+    assert f["screw"].derived["obstructed_access"] == "tool access: the tool volume along +z is clear"
+    m.extra = {}
+    assert "obstructed_access" not in derive(m, RULES)[1].values  # not swept: not claimed
 
 
 def test_nested_sidecar_tables_are_read():

@@ -285,8 +285,14 @@ def _fastener(f: PartFacts, model: Model, rules: Rules, mesh: tuple[np.ndarray, 
         f.set("joined_components", list(v["contacts"]), "the parts it touches (liaison)")
     if "obstructed_access" not in v:
         blockers = sorted({model.parts[t.obstructs].name for t in model.tool_access if t.fastener == f.index})
+        volumes = model.extra.get("tool_volumes") if isinstance(model.extra, dict) else None
         if blockers:
             f.set("obstructed_access", "yes", f"tool access: {', '.join(blockers)} in the tool's path")
+        elif isinstance(volumes, dict) and f.name in volumes:
+            # extraction swept this fastener's tool volume and nothing entered it
+            d = volumes[f.name].get("direction") if isinstance(volumes[f.name], dict) else None
+            along = "" if d is None else f" along {_axis_name(np.asarray(d, dtype=float), ShapeTolerances())}"
+            f.set("obstructed_access", "no", f"tool access: the tool volume{along} is clear")
     for attr, table in rules.derive.items():
         if attr not in v and symbol(v.get("type")) in table:
             f.set(attr, table[symbol(v.get("type"))], f"rules file [derive.{attr}] for type {symbol(v.get('type'))}")
