@@ -87,7 +87,7 @@ def load_assembly(
     return asm
 
 
-def read_raw(path: Path, tolerances: GeometryTolerances | None = None) -> RawScene:
+def read_raw(path: Path, tolerances: GeometryTolerances | None = None, whole_file: bool = False) -> RawScene:
     """The reader for ``path``'s suffix; :class:`InputError` for an unknown one."""
     suffix = path.suffix.lower()
     if suffix in USD_SUFFIXES:
@@ -101,7 +101,7 @@ def read_raw(path: Path, tolerances: GeometryTolerances | None = None) -> RawSce
     from .mesh_reader import TRIMESH_TYPES, read_trimesh
 
     if suffix in TRIMESH_TYPES:
-        return read_trimesh(path)
+        return read_trimesh(path, whole_file=whole_file, tolerances=tolerances)
     raise InputError(path, f"unknown file type {suffix or '(none)'!r}; readable: {' '.join(supported_suffixes())}")
 
 
@@ -147,7 +147,7 @@ def _read_folder(
         raise InputError(folder, f"folder holds no part files ({' '.join(sorted(known))})")
     parts = []
     for f in files:
-        raw = read_raw(f, tol)
+        raw = read_raw(f, tol, whole_file=True)
         sub = _to_assembly_frame(raw, sc, findings)
         sub = [p for p in sub if len(p.faces)]
         if not sub:

@@ -14,8 +14,10 @@ import numpy as np
 
 from ..errors import InputError
 from .assembly import Part
+from .cleanup import clean_mesh
 from .raw import RawScene
 from .sidecar import UNITS
+from .tolerances import DEFAULT_TOLERANCES, GeometryTolerances
 
 # suffix -> trimesh file type
 TRIMESH_TYPES = {
@@ -28,14 +30,22 @@ PLACEHOLDER = re.compile(r"^geometry_\d+$")
 DECLARED = {"glb": (1.0, "Y"), "gltf": (1.0, "Y")}
 
 
-def read_trimesh(path: Path) -> RawScene:
-    """Raw parts of one mesh file, in the file's units and up axis."""
+def read_trimesh(path: Path, whole_file: bool = False, tolerances: GeometryTolerances | None = None) -> RawScene:
+    """Raw parts of one mesh file, in the file's units and up axis.
+
+    OBJ objects (``o``) are parts only when every one of them is a closed solid:
+    CAD exporters also write one object per B-rep face (the IndustReal gears have
+    857 in one gear), and then the file is one part. ``whole_file`` skips the
+    split (a folder of part files wants one part per file anyway).
+    """
     import trimesh
 
     ftype = TRIMESH_TYPES[path.suffix.lower()]
-    kwargs = {"merge_primitives": True} if ftype in ("glb", "gltf") else {}
+    kwargs: dict = {"merge_primitives": True} if ftype in ("glb", "gltf") else {}
+    objects: list[str] = []
     if ftype == "obj":
-        kwargs = {"skip_materials": False, "group_material": False, "split_objects": True}
+        objects = [] if whole_file else _obj_object_names(path)
+        kwargs = {"group_material": False, "split_objects": len(objects) > 1}
     try:
         scene = trimesh.load_scene(str(path), file_type=ftype, process=False, **kwargs)
     except InputError:
@@ -54,9 +64,8 @@ def read_trimesh(path: Path) -> RawScene:
         raw.base_part = meta.get("base_part")
     order: list[int] = []
     geometry_order = {name: k for k, name in enumerate(scene.geometry)}
-    if ftype == "obj":  # trimesh regroups OBJ objects; the file's own order is the one users see
-        listed = _obj_object_names(path)
-        geometry_order = {g: listed.index(g) if g in listed else len(listed) + k for g, k in geometry_order.items()}
+    if objects:  # trimesh regroups OBJ objects; the file's own order is the one users see
+        geometry_order = {g: objects.index(g) if g in objects else len(objects) + k for g, k in geometry_order.items()}
     for node in scene.graph.nodes_geometry:
         transform, gname = scene.graph[node]
         geom = scene.geometry.get(gname)
@@ -87,18 +96,30 @@ def read_trimesh(path: Path) -> RawScene:
     # trimesh's scene graph does not keep node order: use asmplan's recorded index, else the
     # order the file lists its meshes in (trimesh keeps that in scene.geometry)
     raw.parts = [p for _, p in sorted(zip(order, raw.parts, strict=True), key=lambda t: t[0])]
+    if ftype == "obj" and len(raw.parts) > 1:
+        tol = tolerances or DEFAULT_TOLERANCES
+        solids = len(objects) > 1 and all(clean_mesh(p.vertices, p.faces, tol)[2].watertight for p in raw.parts)
+        if not solids:
+            raw.parts = [_merged(raw.parts, path.stem, str(path))]
     return raw
 
 
+def _merged(parts: list[Part], name: str, source: str) -> Part:
+    offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
+    first = parts[0]
+    return Part(
+        name=name,
+        vertices=np.concatenate([p.vertices for p in parts]),
+        faces=np.concatenate([p.faces + o for p, o in zip(parts, offsets, strict=True)]),
+        kind=first.kind, material=first.material, mass_kg=first.mass_kg,
+        attributes=dict(first.attributes), source=source,
+    )
+
+
 def _obj_object_names(path: Path) -> list[str]:
-    names: list[str] = []
-    with open(path, "rb") as fh:
-        for line in fh:
-            if line.startswith(b"o ") or line.startswith(b"o\t"):
-                name = line[2:].decode("utf-8", "replace").strip()
-                if name not in names:
-                    names.append(name)
-    return names
+    """Object names in the order the OBJ file lists them."""
+    found = re.findall(rb"^o[ \t]+(.*?)\s*$", path.read_bytes(), re.M)
+    return list(dict.fromkeys(n.decode("utf-8", "replace") for n in found))
 
 
 def _material(geom) -> str | None:

@@ -268,3 +268,18 @@ def test_obj_up_axis_from_sidecar(tmp_path):
     assert asm.base_part == "tower"
     # (x, y, z) -> (x, -z, y), then centimetres to metres
     np.testing.assert_allclose(asm.parts[0].bounds, [[-0.005, -0.03, -0.01], [0.005, 0.0, 0.01]], atol=1e-12)
+
+
+def test_obj_objects_that_are_faces_of_one_solid_stay_one_part(tmp_path):
+    """CAD exporters write one OBJ object per B-rep face: open patches, not parts."""
+    box = _box((1.0, 1.0, 1.0))
+    lines = [f"v {x} {y} {z}" for x, y, z in box.vertices]
+    for k, half in enumerate((box.faces[:6], box.faces[6:])):
+        lines.append(f"o patch{k}")
+        lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in half]
+    path = tmp_path / "block.obj"
+    path.write_text("\n".join(lines) + "\n")
+    asm = load_assembly(path)
+    assert asm.names == ["block"]
+    assert part_stats(asm.parts[0]).watertight
+    assert part_stats(asm.parts[0]).volume_m3 == pytest.approx(1.0)
