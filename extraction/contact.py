@@ -85,6 +85,7 @@ class ContactResult:
     candidates: int
     tol_m: float
     timings: dict[str, float] = field(default_factory=dict)
+    objects: dict[int, object] = field(default_factory=dict, repr=False)  # fcl BVHs built so far, by part
 
     def contacts(self) -> list[Contact]:
         return [self.patches[k].to_contact() for k in sorted(self.patches)]
@@ -156,6 +157,15 @@ class _Scenes:
     def __init__(self, meshes: Sequence) -> None:
         self.meshes = meshes
         self._scenes: dict[int, tuple[object, np.ndarray]] = {}
+        self._faces: dict[int, tuple[np.ndarray, ...]] = {}
+
+    def faces(self, k: int) -> tuple[np.ndarray, ...]:
+        """(triangles (m, 3, 3), their min and max corners, areas, unit normals) of part k, cached."""
+        if k not in self._faces:
+            m = self.meshes[k]
+            tri = np.asarray(m.triangles, dtype=float)
+            self._faces[k] = (tri, tri.min(axis=1), tri.max(axis=1), np.asarray(m.area_faces), np.asarray(m.face_normals))
+        return self._faces[k]
 
     def closest(self, k: int, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Closest points on part k and the (outward) face normals there."""
@@ -175,25 +185,24 @@ class _Scenes:
         r = scene.compute_closest_points(q)
         ids = r["primitive_ids"].numpy().astype(np.int64)
         # trimesh face normals follow the winding (outward for a repaired solid)
-        normals = np.asarray(self.meshes[k].face_normals)[ids]
+        normals = self.faces(k)[4][ids]
         return r["points"].numpy().astype(float) + origin, normals
 
 
-def _samples(mesh, lo: np.ndarray, hi: np.ndarray, budget: int, rng: np.random.Generator):
-    """Area-weighted surface samples of ``mesh`` inside the box [lo, hi].
+def _samples(faces: tuple, lo: np.ndarray, hi: np.ndarray, budget: int, rng: np.random.Generator):
+    """Area-weighted surface samples of a part (its :meth:`_Scenes.faces`) inside the box [lo, hi].
 
     Returns (points (k, 3), normals (k, 3), weights (k,)); every triangle that
     reaches into the box gets at least its centroid (when inside) so that thin
     features are never missed; the rest of the budget is spread by area.
     """
-    tri = np.asarray(mesh.triangles)
-    tmin, tmax = tri.min(axis=1), tri.max(axis=1)
+    tri, tmin, tmax, areas, fnormals = faces
     sel = np.flatnonzero(np.all(tmax >= lo, axis=1) & np.all(tmin <= hi, axis=1))
     if len(sel) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
     t = tri[sel]
-    area = np.asarray(mesh.area_faces)[sel]
-    normals = np.asarray(mesh.face_normals)[sel]
+    area = areas[sel]
+    normals = fnormals[sel]
     # share of each triangle's own box inside the region: where to spend samples
     ext = np.maximum(tmax[sel] - tmin[sel], 1e-15)
     inside = np.clip(np.minimum(tmax[sel], hi) - np.maximum(tmin[sel], lo), 0, None) / ext
@@ -233,8 +242,15 @@ def cluster_normals(normals: np.ndarray, weights: np.ndarray, cos: float) -> tup
     """Greedy clustering of unit normals by area: (c, 3) mean normals and (c,) areas, largest first."""
     if len(normals) == 0:
         return np.zeros((0, 3)), np.zeros(0)
-    order = np.argsort(-weights, kind="stable")
-    n, w = normals[order], weights[order]
+    # merge (nearly) equal normals first: faceted surfaces repeat a few normals many times
+    key, inv = np.unique(np.round(normals * 1000).astype(np.int64), axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    w_u = np.bincount(inv, weights=weights, minlength=len(key))
+    n_u = np.zeros((len(key), 3))
+    np.add.at(n_u, inv, normals * np.maximum(weights, 1e-30)[:, None])
+    n_u /= np.maximum(np.linalg.norm(n_u, axis=1, keepdims=True), 1e-30)
+    order = np.argsort(-w_u, kind="stable")
+    n, w = n_u[order], w_u[order]
     left = np.ones(len(n), dtype=bool)
     out_n, out_a = [], []
     while left.any():
@@ -256,7 +272,7 @@ def _patch(i, j, meshes, scenes, tol, colliding, nearest, tols: Tolerances, rng)
     hi = np.minimum(bi[1], bj[1]) + tol
     sides = []
     for a, b, sign in ((i, j, 1.0), (j, i, -1.0)):
-        p, n, w = _samples(meshes[a], lo, hi, tols.contact_samples, rng)
+        p, n, w = _samples(scenes.faces(a), lo, hi, tols.contact_samples, rng)
         if len(p):
             q, nb = scenes.closest(b, p)
             m = _in_patch(p, n, q, nb, tol, tols.contact_opposed_cos, colliding)
@@ -339,4 +355,4 @@ def compute_contacts(
             progress("contacts", 0.5 + 0.5 * k / max(len(touching), 1))
     timings["patches_s"] = time.perf_counter() - t0
     log.debug("contacts: %d candidate pairs, %d touching", len(candidates), len(touching))
-    return ContactResult(liaison, patches, len(candidates), float(tol_m), timings)
+    return ContactResult(liaison, patches, len(candidates), float(tol_m), timings, objs)

@@ -105,10 +105,19 @@ class AxisProfile:
 
 
 def axis_profile(mesh, bins: int = 24) -> AxisProfile:
-    """Symmetry axis (from the convex hull's inertia) and radius profile along it."""
-    hull = mesh.convex_hull
-    vals, vecs = hull.principal_inertia_components, hull.principal_inertia_vectors
-    vals = np.asarray(vals, dtype=float)
+    """Symmetry axis (from the surface's second moments) and radius profile along it."""
+    tri = np.asarray(mesh.triangles, dtype=float)
+    area = np.asarray(mesh.area_faces, dtype=float)
+    # second moments of the surface, from each triangle's three edge midpoints (exact
+    # for a triangle's area moment); a body of revolution shares its symmetry axis
+    mids = (tri + np.roll(tri, -1, axis=1)) / 2
+    w = np.repeat(area / 3, 3)
+    pts = mids.reshape(-1, 3)
+    centre = (pts * w[:, None]).sum(axis=0) / max(w.sum(), 1e-30)
+    d = pts - centre
+    cov = (d * w[:, None]).T @ d / max(w.sum(), 1e-30)
+    vals, vecs = np.linalg.eigh(cov)
+    vecs = vecs.T
     # the symmetry axis has the one moment unlike the other two
     gaps = [abs(vals[k] - vals[(k + 1) % 3]) + abs(vals[k] - vals[(k + 2) % 3]) - abs(vals[(k + 1) % 3] - vals[(k + 2) % 3]) for k in range(3)]
     k = int(np.argmax(gaps))
@@ -116,7 +125,6 @@ def axis_profile(mesh, bins: int = 24) -> AxisProfile:
     roundish = abs(others[0] - others[1]) <= 0.1 * max(max(others), 1e-30)
     axis = np.array(vecs[k], dtype=float)
     axis /= np.linalg.norm(axis)
-    centre = np.asarray(hull.center_mass, dtype=float)
     # vertices alone miss a long shank's middle: add surface samples (fixed seed)
     import trimesh
 
@@ -283,7 +291,7 @@ def compute_tool_access(
     tool_sizes : fastener name -> (radius_m, length_m) of the chosen tool.
     """
     defaults = defaults or ToolDefaults()
-    objects = {} if objects is None else objects
+    objects = contacts.objects if objects is None else objects
     n = len(meshes)
     kinds = list(kinds)
     findings: list[Finding] = []
