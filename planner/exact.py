@@ -58,6 +58,7 @@ class Compiled:
     tool_names: list[str]
     tools: list[list[int]]  # per part: candidate tool indices ([-1]: none)
     tool_mask: list[int]  # per part: bitmask over tool indices (0: none)
+    tool_extra: list[list[float]]  # per part and candidate: time cost above the least
     own: list[float]  # per part: direction/tool-independent time cost
     supp: list[list[tuple[int, int]]]  # per part: (j, s_ij != 0)
     base_lb: list[float]  # per part: lower bound on its step cost (setup excluded)
@@ -267,6 +268,16 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
                 names.append(x)
     tools = [[names.index(x) for x in c] or [-1] for c in problem.tool_candidates]
     tool_mask = [sum(1 << k for k in ts if k >= 0) for ts in tools]
+    # extra time of each candidate tool over the part's least time, aligned with ``tools``
+    tool_extra = [
+        [
+            wtime * (problem.step_time(i, names[k]) - float(problem.task_time_s[i]))
+            if k >= 0
+            else 0.0
+            for k in tools[i]
+        ]
+        for i in range(problem.n)
+    ]
     n = problem.n
     setup = dict(problem.setup_s) if objective.uses_setup(problem) else {}
     own = [wtime * float(problem.task_time_s[i]) for i in range(n)]
@@ -306,6 +317,7 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
         tool_names=names,
         tools=tools,
         tool_mask=tool_mask,
+        tool_extra=tool_extra,
         own=own,
         supp=supp,
         base_lb=base_lb,
@@ -360,11 +372,11 @@ def _children(problem: Problem, cp: Compiled, placed: int, lp: int, d: int, t: i
             base += cp.wtime * cp.setup.get((lp, i), 0.0)
         for a in dirs:
             c1 = base + (cp.cd if d >= 0 and a != d else 0.0)
-            for tt in cp.tools[i]:
+            for tt, xt in zip(cp.tools[i], cp.tool_extra[i], strict=True):
                 if tt < 0:
                     yield c1, i, a, -1, t
                 else:
-                    yield c1 + (cp.ct if t >= 0 and tt != t else 0.0), i, a, tt, tt
+                    yield c1 + xt + (cp.ct if t >= 0 and tt != t else 0.0), i, a, tt, tt
 
 
 def _dive(
@@ -610,11 +622,11 @@ def layered_dp(
                         b0 += cp.wtime * cp.setup.get((lp, i), 0.0)
                     for a in dirs:
                         c1 = b0 + (cp.cd if d >= 0 and a != d else 0.0)
-                        for tt in cp.tools[i]:
+                        for tt, xt in zip(cp.tools[i], cp.tool_extra[i], strict=True):
                             if tt < 0:
                                 g2, ts = c1, t
                             else:
-                                g2, ts = c1 + (cp.ct if t >= 0 and tt != t else 0.0), tt
+                                g2, ts = c1 + xt + (cp.ct if t >= 0 and tt != t else 0.0), tt
                             generated += 1
                             key = (nlp, a, ts)
                             old = box.get(key)

@@ -147,7 +147,7 @@ class Objective:
             before = {r.name for r in problem.aux_present(placed)}
             after = {r.name for r in problem.aux_present(placed | 1 << part)}
             rc = 1.0 if before != after else 0.0
-        t = float(problem.task_time_s[part]) + self.tool_change_s * tc + self.reorientation_s * dc
+        t = problem.step_time(part, tool) + self.tool_change_s * tc + self.reorientation_s * dc
         if prev_part >= 0 and problem.setup_s:
             t += problem.setup_s.get((prev_part, part), 0.0)
         s = 0.0

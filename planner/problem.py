@@ -93,6 +93,8 @@ class Problem:
     grasp_names : [i] names of ``i``'s grasp resources
     aux : auxiliary resources
     setup_s : (from, to) -> seconds between consecutive tasks (seed 003), may be empty
+    task_time_s : (n,) float, the model's task time, else the least fastening time of its tools
+    tool_time_s : [i] tool name -> fastening time, for parts timed by their tools
     """
 
     n: int
@@ -113,6 +115,7 @@ class Problem:
     grasp_names: list[list[str]] = field(default_factory=list)
     aux: list[AuxResource] = field(default_factory=list)
     setup_s: dict[tuple[int, int], float] = field(default_factory=dict)
+    tool_time_s: list[dict[str, float]] = field(default_factory=list)
     options: ProblemOptions = field(default_factory=ProblemOptions)
     name: str = ""
 
@@ -193,6 +196,11 @@ class Problem:
             for t in model.tool_access:
                 tool_block[t.fastener] |= 1 << t.obstructs
 
+        for r in model.resources:
+            if not 0 <= r.part < n:
+                raise PlanningError(
+                    f"resource {r.name!r}: part index {r.part} out of range 0..{n - 1}"
+                )
         # tools and grippers: tooling's choices, else seed 002's grasp resources
         grasp_names: list[list[str]] = [[] for _ in range(n)]
         for r in model.resources:
@@ -206,19 +214,26 @@ class Problem:
             else:
                 tool_candidates.append(list(grasp_names[i]))
 
+        # a part's time: the model's task time, else the chosen tool's fastening time
         task = np.zeros(n, dtype=float)
-        for nm, t in (model.task_times_s or {}).items():
-            task[model.index(nm)] = float(t)
+        tool_time: list[dict[str, float]] = [{} for _ in range(n)]
+        try:
+            for nm, t in (model.task_times_s or {}).items():
+                task[model.index(nm)] = float(t)
+            setup: dict[tuple[int, int], float] = {}
+            for row in model.extra.get("setup_times_s") or []:
+                a_, b_, s_ = row
+                setup[(model.index(a_), model.index(b_))] = float(s_)
+        except (KeyError, ValueError, TypeError) as err:
+            raise PlanningError(
+                f"task or setup times: {str(err).strip(chr(34) + chr(39))}"
+            ) from None
         for i, nm in enumerate(names):
             if (model.task_times_s or {}).get(nm) is None and model.tools and model.tools.get(nm):
-                times = [c.time_s for c in model.tools[nm] if c.time_s is not None]
+                times = {c.name: float(c.time_s) for c in model.tools[nm] if c.time_s is not None}
                 if times:
-                    task[i] = float(min(times))
-
-        setup: dict[tuple[int, int], float] = {}
-        for row in model.extra.get("setup_times_s") or []:
-            a_, b_, s_ = row
-            setup[(model.index(a_), model.index(b_))] = float(s_)
+                    tool_time[i] = times
+                    task[i] = min(times.values())  # the least; tool_time_s has each tool's
 
         grasp_block = None
         aux: list[AuxResource] = []
@@ -254,6 +269,7 @@ class Problem:
             base=base,
             tool_candidates=tool_candidates,
             task_time_s=task,
+            tool_time_s=tool_time,
             opp=opp,
             allowed=allowed,
             block_mask=block_mask,
@@ -269,6 +285,14 @@ class Problem:
             options=opt,
             name=model.name,
         )
+
+    def step_time(self, part: int, tool: str | None) -> float:
+        """Seconds to place ``part`` with ``tool`` (task time, or that tool's fastening time)."""
+        if self.tool_time_s and tool is not None:
+            t = self.tool_time_s[part].get(tool)
+            if t is not None:
+                return t
+        return float(self.task_time_s[part])
 
     # ------------------------------------------------------------ predicates
     @property

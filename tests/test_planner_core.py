@@ -291,3 +291,21 @@ def test_viterbi_picks_the_shared_gripper():
     assert fixed.tools[0] == "g1" and fixed.totals["tool_changes"] == 1
     lines = ev.explain()
     assert len(lines) == 4 and "tool changes 0" in lines[-1]
+
+
+def test_time_objective_uses_each_tools_own_fastening_time():
+    m = Model(
+        parts=[PartInfo("plate"), PartInfo("bolt", kind="fastener")],
+        tools={
+            "plate": [ToolChoice("gripper", "gripper")],
+            "bolt": [ToolChoice("hand_wrench", "tool", 9.0), ToolChoice("nutrunner", "tool", 4.0)],
+        },
+        task_times_s={"plate": 3.0},
+    )
+    p = Problem.from_model(m)
+    assert p.step_time(1, "hand_wrench") == 9.0 and p.step_time(1, "nutrunner") == 4.0
+    assert p.step_time(0, "gripper") == 3.0 and p.task_time_s[1] == 4.0
+    ev = evaluate(p, Objective("time", tool_change_s=2.0), [0, 1])
+    assert ev.tools == ["gripper", "nutrunner"] and ev.totals["time_s"] == pytest.approx(3 + 4 + 2)
+    slow = evaluate(p, Objective("time"), [0, 1], tools=[None, "hand_wrench"])
+    assert slow.totals["time_s"] == pytest.approx(12.0)

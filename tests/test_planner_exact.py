@@ -99,7 +99,10 @@ def problems(draw, max_n=6):
         k = int(rng.integers(0, 3))
         if k:
             tools[f"p{i}"] = [
-                ToolChoice(x, "tool") for x in rng.choice(pool, size=k, replace=False)
+                ToolChoice(
+                    x, "tool", time_s=None if rng.random() < 0.5 else float(rng.integers(1, 6))
+                )
+                for x in rng.choice(pool, size=k, replace=False)
             ]
     liaison = rng.random((n, n)) < 0.6
     liaison = np.triu(liaison, 1)
@@ -130,7 +133,7 @@ def problems(draw, max_n=6):
         precedence=prec,
         part_directions=dirs,
         tools=tools,
-        task_times_s={f"p{i}": float(rng.integers(1, 5)) for i in range(n)},
+        task_times_s={f"p{i}": float(rng.integers(1, 5)) for i in range(n) if rng.random() < 0.5},
         resources=resources,
         base_part=draw(st.sampled_from([None, "p0"])),
         extra=extra,
