@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+from pathlib import Path
 from typing import Any
 
 import click
@@ -145,8 +146,8 @@ def run(
 
 
 @click.command()
-@click.argument("model_file", metavar="MODEL", type=click.Path(exists=True, dir_okay=False))
-@click.argument("plan_files", metavar="PLAN...", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False))
+@click.argument("model_file", metavar="MODEL|RUN_DIR", type=click.Path(exists=True))
+@click.argument("plan_files", metavar="[PLAN]...", nargs=-1, type=click.Path(exists=True, dir_okay=False))
 @click.option("--assembly", "assembly_file", type=click.Path(exists=True), default=None, help="CAD file of the assembly (meshes); without it the recording has no 3D view.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="The .rrd file to write (atomic).")
 @click.option("--label", "labels", multiple=True, help="Label per plan, in order (default: planner names).")
@@ -163,14 +164,17 @@ def record(
     spawn: bool,
     connect: str | None,
 ) -> None:
-    """Record existing results (a model and one or more plans) for the rerun viewer.
+    """Record existing results (a model and one or more plans, or a run folder) for rerun.
 
-    Each plan gets its own entity subtree, so planners (or a design before and
-    after a redesign) can be compared in one recording: the assembly building
-    itself step by step, insertion arrows, lines to blocking parts, per-step
-    annotations, and each planner's convergence.
+    Each plan gets its own entity subtree, so planners can be compared in one
+    recording: the assembly building itself step by step, insertion arrows,
+    lines to blocking parts, per-step annotations, and each planner's
+    convergence. Given an `asmplan run` output folder instead of a model, it
+    records everything that run planned (redesign included).
 
     Example: asmplan record out/model.json out/plans/ga.json out/plans/sa.json --assembly samples/gear9/gear9.usda -o cmp.rrd
+
+    Example: asmplan record out/gear9 --spawn
     """
     from ..errors import InputError
     from ..model import Model
@@ -180,15 +184,25 @@ def record(
 
     if output is None and not spawn and connect is None:
         raise click.UsageError("give -o FILE.rrd, --spawn or --connect URL")
-    if labels and len(labels) != len(plan_files):
-        raise click.UsageError(f"{len(labels)} --label for {len(plan_files)} plans")
-    model = Model.load(model_file)
-    plans = [Plan.load(p) for p in plan_files]
-    assembly = None
-    if assembly_file is not None:
-        from ..geometry import load_assembly
+    plans: list[Any]
+    if Path(model_file).is_dir():
+        from ..viz.pipeline import load_run
 
-        assembly = load_assembly(assembly_file)
+        if plan_files or assembly_file:
+            raise click.UsageError("a run folder brings its own plans and assembly: give no PLAN or --assembly")
+        assembly, model, plans = load_run(model_file)
+    else:
+        if not plan_files:
+            raise click.UsageError("give at least one PLAN after MODEL (or a run folder alone)")
+        model = Model.load(model_file)
+        plans = [Plan.load(p) for p in plan_files]
+        assembly = None
+        if assembly_file is not None:
+            from ..geometry import load_assembly
+
+            assembly = load_assembly(assembly_file)
+    if labels and len(labels) != len(plans):
+        raise click.UsageError(f"{len(labels)} --label for {len(plans)} plans")
     try:
         result = do_record(
             output, assembly, model, plans, labels=list(labels) or None,

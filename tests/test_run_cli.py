@@ -227,3 +227,21 @@ def test_run_redesign_is_planned_and_recorded_beside_the_original(gear_run):
     md = (out / "report.md").read_text()
     assert "## Redesign: before and after the DFA merges" in md
     assert f"| parts | 9 | {after_model.n} |" in md
+
+
+def test_record_a_run_folder(gear_run, tmp_path):
+    from asmplan.plan import Plan
+    from rerun.chunk import RrdReader
+
+    out, _ = gear_run
+    rrd = tmp_path / "again.rrd"
+    r = CliRunner().invoke(cli, ["record", str(out), "-o", str(rrd)])
+    assert r.exit_code == 0, r.output
+    chosen = Plan.load(out / "plan.json").planner
+    assert r.output.startswith(f"recorded {chosen} (9 steps)")
+    ents = {c.entity_path for c in RrdReader(rrd).stream()}
+    assert f"/{chosen}/world/parts/shaft_1" in ents
+    if (out / "redesign").exists():
+        assert "redesign (" in r.output and "/redesign/world/parts/shaft_1" in ents
+    r = CliRunner().invoke(cli, ["record", str(tmp_path), "-o", str(tmp_path / "x.rrd")])
+    assert r.exit_code != 0 and not (tmp_path / "x.rrd").exists()

@@ -335,7 +335,7 @@ def run_pipeline(
                 files["report_html"] = outdir / "report.html"
             write_json(tmp / MANIFEST, {
                 "schema": MANIFEST_SCHEMA,
-                "source": str(source),
+                "source": str(Path(source).resolve()),
                 "options": {k: v for k, v in options.__dict__.items()},
                 "chosen_planner": plan.planner,
                 "files": {k: str(v.relative_to(outdir)) for k, v in files.items()},
@@ -409,3 +409,33 @@ def _readable(folder: Path) -> None:
     folder.chmod(0o777 & ~umask)
     for p in folder.rglob("*"):
         p.chmod((0o777 if p.is_dir() else 0o666) & ~umask)
+
+
+def load_run(folder: str | Path) -> tuple[Any, Model, list[Any]]:
+    """An earlier run's folder as ``(assembly, model, plans)`` ready for :func:`record`.
+
+    The assembly is read back from ``animated.usda`` (the default time code is
+    the assembled product), so the folder is self-contained. Plans: the chosen
+    one first, then the others in ``plans/``, then ``redesign/`` as a
+    :class:`RecordedPlan` with its own assembly and model.
+    """
+    from ..geometry import load_assembly
+    from ..model import Model
+    from ..plan import Plan
+    from .rerun_log import RecordedPlan
+
+    folder = Path(folder)
+    if not (folder / MANIFEST).is_file():
+        raise InputError(folder, f"not an asmplan run folder (no {MANIFEST})")
+    model = Model.load(folder / "model.json")
+    chosen = Plan.load(folder / "plan.json")
+    plans: list[Any] = [RecordedPlan(chosen, chosen.planner)]
+    for path in sorted((folder / "plans").glob("*.json")) if (folder / "plans").is_dir() else []:
+        other = Plan.load(path)
+        if other.planner != chosen.planner:
+            plans.append(RecordedPlan(other, other.planner))
+    red = folder / "redesign"
+    if (red / "plan.json").is_file():
+        plans.append(RecordedPlan(Plan.load(red / "plan.json"), "redesign",
+                                  load_assembly(red / "animated.usda"), Model.load(red / "model.json")))
+    return load_assembly(folder / "animated.usda"), model, plans
