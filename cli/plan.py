@@ -144,21 +144,28 @@ def plan(
                 click.echo(line, err=True)
         raise
     if count or pareto:
+        from ..errors import PlanningError
         from ..planner import Problem
         from ..planner.counting import count_feasible, pareto_front
 
         prob = Problem.from_model(m, options)
         if count:
-            pl.extra["feasible_sequences"] = str(count_feasible(prob))
+            try:
+                pl.extra["feasible_sequences"] = str(count_feasible(prob))
+            except PlanningError as err:
+                pl.extra["feasible_sequences_error"] = str(err)
         if pareto:
-            pl.extra["pareto_front"] = [
-                {
-                    "direction_changes": q.direction_changes,
-                    "tool_changes": q.tool_changes,
-                    "sequence": [prob.names[i] for i in q.sequence],
-                }
-                for q in pareto_front(prob)
-            ]
+            try:
+                pl.extra["pareto_front"] = [
+                    {
+                        "direction_changes": q.direction_changes,
+                        "tool_changes": q.tool_changes,
+                        "sequence": [prob.names[i] for i in q.sequence],
+                    }
+                    for q in pareto_front(prob)
+                ]
+            except PlanningError as err:
+                pl.extra["pareto_front_error"] = str(err)
     if output:
         pl.save(output)
     if as_json:
@@ -187,6 +194,9 @@ def plan(
     click.echo(f"{pl.planner}: {pl.message} ({result.elapsed_s:.3f} s)")
     if "feasible_sequences" in pl.extra:
         click.echo(f"feasible sequences: {pl.extra['feasible_sequences']}")
+    for key in ("feasible_sequences_error", "pareto_front_error"):
+        if key in pl.extra:
+            click.echo(pl.extra[key])
     if "pareto_front" in pl.extra:
         pts = ", ".join(
             f"({q['direction_changes']}, {q['tool_changes']})" for q in pl.extra["pareto_front"]
