@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tomllib
 
 import pytest
 from asmplan.cli.main import main
@@ -26,7 +27,9 @@ def test_info_table(samples_dir, capsys):
     assert header[:4] == ["name", "kind", "material", "triangles"]
     rows = {line.split()[0]: line.split() for line in lines[4:13]}
     assert list(rows) == GEAR9
-    assert rows["nut_8"][1:3] == ["fastener", "steel_class8"]
+    side = tomllib.loads((samples_dir / "gear9" / "assembly.toml").read_text())["parts"]
+    assert {n: r[1:3] for n, r in rows.items()} == {n: [side[n]["kind"], side[n]["material"]] for n in GEAR9}
+    assert rows["nut_8"][1] == "fastener"
     assert rows["shaft_1"][-1] == "yes"
     assert "findings: 0" in out
 
