@@ -136,6 +136,7 @@ def run(
     for s in result.stages:
         if s.status != "done":
             click.echo(f"note: stage {s.name} {s.status}: {s.message}", err=True)
+    click.echo("time: " + ", ".join(f"{s.name} {s.seconds:.1f} s" for s in result.stages if s.status == "done"), err=True)
     for w in result.warnings:
         click.echo(f"warning: {w}", err=True)
     if result.redesign is not None:

@@ -93,6 +93,7 @@ def write_animated_usd(
         stage.SetTimeCodesPerSecond(options.frames_per_second)
         stage.SetFramesPerSecond(options.frames_per_second)
         by_part = {v.part: v for v in views}
+        samples = []
         for part in assembly.parts:
             prim = prims[part.name]
             sv = by_part.get(part.name)
@@ -111,15 +112,20 @@ def write_animated_usd(
             )
             group = -1 if sv is None or sv.merge_group is None else sv.merge_group
             prim.CreateAttribute("asmplan:merge_group", Sdf.ValueTypeNames.Int, custom=True).Set(group)
-            if sv is None:
-                continue
-            offset = sv.offset_m * units
-            t0, _ = step_times(sv.index + 1, f)
-            op.Set(Gf.Vec3d(*offset.tolist()), Usd.TimeCode(0.0))
-            for sub in range(f + 1):
-                off = offset * (1.0 - ease(sub / f))
-                op.Set(Gf.Vec3d(*np.asarray(off, dtype=float).tolist()), Usd.TimeCode(t0 + sub))
-        stage.GetRootLayer().Save()
+            if sv is not None:
+                samples.append((op.GetAttr().GetPath(), sv))
+        # Time samples straight into the layer, in one change block: through the Usd API
+        # every sample would trigger change processing (3x slower at 200 parts).
+        layer = stage.GetRootLayer()
+        with Sdf.ChangeBlock():
+            for attr_path, sv in samples:
+                offset = sv.offset_m * units
+                t0, _ = step_times(sv.index + 1, f)
+                layer.SetTimeSample(attr_path, 0.0, Gf.Vec3d(*offset.tolist()))
+                for sub in range(f + 1):
+                    off = offset * (1.0 - ease(sub / f))
+                    layer.SetTimeSample(attr_path, t0 + sub, Gf.Vec3d(*np.asarray(off, dtype=float).tolist()))
+        layer.Save()
     return AnimatedUsd(
         path=path,
         start_time=0.0,
