@@ -114,9 +114,9 @@ def _mesh_triangles(path: Path, prim, cache) -> tuple[np.ndarray, np.ndarray]:
     from pxr import UsdGeom
 
     mesh = UsdGeom.Mesh(prim)
-    pts = mesh.GetPointsAttr().Get()
-    counts = mesh.GetFaceVertexCountsAttr().Get()
-    idx = mesh.GetFaceVertexIndicesAttr().Get()
+    pts, counts, idx = (_value(a) for a in (
+        mesh.GetPointsAttr(), mesh.GetFaceVertexCountsAttr(), mesh.GetFaceVertexIndicesAttr()
+    ))
     if pts is None or len(pts) == 0 or counts is None or idx is None:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     v = np.asarray(pts, dtype=np.float64).reshape(-1, 3)
@@ -139,6 +139,16 @@ def _mesh_triangles(path: Path, prim, cache) -> tuple[np.ndarray, np.ndarray]:
     if np.linalg.det(world[:3, :3]) < 0:  # a mirroring transform turns the winding inside out
         f = f[:, ::-1]
     return v, np.ascontiguousarray(f)
+
+
+def _value(attr):
+    """The attribute's default value, else its earliest time sample (animated exports), else None."""
+    from pxr import Usd
+
+    value = attr.Get()
+    if value is None and attr.GetNumTimeSamples():
+        value = attr.Get(Usd.TimeCode.EarliestTime())
+    return value
 
 
 def _asmplan_attrs(prim) -> dict[str, Any]:

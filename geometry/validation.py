@@ -69,7 +69,7 @@ def validate(assembly: Assembly, tolerances: GeometryTolerances | None = None) -
             out.append(Finding(
                 "not_watertight",
                 f"{p.name}: not watertight ({s.boundary_edges} open edges, {s.nonmanifold_edges} non-manifold); "
-                "volume is approximate",
+                "volume is approximate and interpenetration is not checked",
                 (p.name,), float(s.boundary_edges + s.nonmanifold_edges),
                 {"boundary_edges": s.boundary_edges, "nonmanifold_edges": s.nonmanifold_edges},
             ))

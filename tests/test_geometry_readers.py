@@ -283,3 +283,18 @@ def test_obj_objects_that_are_faces_of_one_solid_stay_one_part(tmp_path):
     assert asm.names == ["block"]
     assert part_stats(asm.parts[0]).watertight
     assert part_stats(asm.parts[0]).volume_m3 == pytest.approx(1.0)
+
+
+def test_usd_time_sampled_points_use_earliest_sample(tmp_path):
+    from pxr import UsdGeom, Vt
+
+    path = tmp_path / "anim.usda"
+    stage = _usd_stage(path, 1.0, "Z")
+    points = UsdGeom.Mesh(stage.GetPrimAtPath("/asm/block/geo")).GetPointsAttr()
+    v = np.asarray(points.Get(), dtype=np.float32)
+    points.Clear()
+    points.Set(Vt.Vec3fArray.FromNumpy(v * 2), 10.0)
+    points.Set(Vt.Vec3fArray.FromNumpy(v), 20.0)
+    stage.GetRootLayer().Save()
+    asm = load_assembly(path)
+    np.testing.assert_allclose(np.ptp(asm.parts[0].vertices, axis=0), np.array(BOX_MM) * 2, atol=1e-6)
