@@ -226,15 +226,20 @@ def _samples(faces: tuple, lo: np.ndarray, hi: np.ndarray, budget: int, rng: np.
     return pts[keep], normals[rep][keep], w[keep]
 
 
-def _in_patch(points, normals, closest, other_normals, tol: float, opposed_cos: float, colliding: bool):
-    """Mask of samples that lie in the contact patch with the other part."""
+def _in_patch(points, normals, closest, other_normals, tol: float, opposed_cos: float, colliding: bool, closed: bool = True):
+    """Mask of samples that lie in the contact patch with the other part.
+
+    ``closed`` False: one of the two is an open shell whose faces may face
+    either way, so facing faces count whichever way they point, and only a
+    closed other part has an inside to be behind.
+    """
     delta = points - closest
     dist = np.linalg.norm(delta, axis=1)
-    behind = np.einsum("ij,ij->i", delta, other_normals) < 0
-    opposed = np.einsum("ij,ij->i", normals, other_normals) <= -opposed_cos
+    dot = np.einsum("ij,ij->i", normals, other_normals)
+    opposed = dot <= -opposed_cos if closed else np.abs(dot) >= opposed_cos
     near = dist <= tol
-    if colliding:  # interpenetrating CAD: the overlapped surface is contact surface too
-        near |= behind
+    if colliding and closed:  # interpenetrating CAD: the overlapped surface is contact surface too
+        near |= np.einsum("ij,ij->i", delta, other_normals) < 0
     return near & opposed
 
 
@@ -266,7 +271,7 @@ def cluster_normals(normals: np.ndarray, weights: np.ndarray, cos: float) -> tup
     return np.array(out_n)[o], a[o]
 
 
-def _patch(i, j, meshes, scenes, tol, colliding, nearest, tols: Tolerances, rng) -> tuple:
+def _patch(i, j, meshes, scenes, tol, colliding, nearest, tols: Tolerances, rng, shells=frozenset()) -> tuple:
     bi, bj = meshes[i].bounds, meshes[j].bounds
     lo = np.maximum(bi[0], bj[0]) - tol
     hi = np.minimum(bi[1], bj[1]) + tol
@@ -275,8 +280,15 @@ def _patch(i, j, meshes, scenes, tol, colliding, nearest, tols: Tolerances, rng)
         p, n, w = _samples(scenes.faces(a), lo, hi, tols.contact_samples, rng)
         if len(p):
             q, nb = scenes.closest(b, p)
-            m = _in_patch(p, n, q, nb, tol, tols.contact_opposed_cos, colliding)
-            p, n, w = p[m], sign * n[m], w[m]
+            closed = a not in shells and b not in shells
+            m = _in_patch(p, n, q, nb, tol, tols.contact_opposed_cos, colliding, closed)
+            p, n, w, nb = p[m], n[m], w[m], nb[m]
+            if b not in shells:
+                n = -nb  # the other part's outward normal, reversed, points from a to b
+            elif a in shells:  # two shells: point from a's centre towards b's
+                towards = meshes[b].centroid - meshes[a].centroid
+                n = n * np.where(n @ towards < 0, -1.0, 1.0)[:, None]
+            n = sign * n
         sides.append((p, n, w))
     # the better-resolved side (more samples in the patch) estimates the area
     best = max(sides, key=lambda s: len(s[2]))
@@ -312,8 +324,11 @@ def compute_contacts(
     tolerances: Tolerances | None = None,
     progress: Progress | None = None,
     seed: int = 0,
+    shells: Sequence[int] = (),
 ) -> ContactResult:
     """Liaison matrix and contact patches of parts given as trimesh meshes.
+
+    shells : indices of open parts judged as shells (their faces may face either way)
 
     meshes : n ``trimesh.Trimesh``, metres, one frame
     tol_m : contact tolerance in metres (``Tolerances.contact(scale)``)
@@ -346,10 +361,11 @@ def compute_contacts(
 
     t0 = time.perf_counter()
     scenes = _Scenes(meshes)
+    shell_set = frozenset(int(k) for k in shells)
     rng = np.random.default_rng(seed)
     patches: dict[tuple[int, int], ContactPatch] = {}
     for k, (i, j, d, colliding, nearest) in enumerate(touching):
-        area, pts, nrm, w, cn, ca = _patch(i, j, meshes, scenes, tol_m, colliding, nearest, tols, rng)
+        area, pts, nrm, w, cn, ca = _patch(i, j, meshes, scenes, tol_m, colliding, nearest, tols, rng, shell_set)
         patches[(i, j)] = ContactPatch(i, j, d, area, pts, nrm, w, cn, ca, colliding)
         if progress is not None and k % 8 == 0:
             progress("contacts", 0.5 + 0.5 * k / max(len(touching), 1))

@@ -214,7 +214,8 @@ def extract(assembly: Assembly, options: ExtractOptions | None = None, progress:
     except ValueError as err:
         raise InputError(path, str(err)) from None
     meshes = [p.mesh for p in prepared]
-    contacts = clock.run("contacts", compute_contacts, meshes, tol_m, tols)
+    shells = [p.index for p in prepared if p.approximation == "shell"]
+    contacts = clock.run("contacts", compute_contacts, meshes, tol_m, tols, shells=shells)
     overlaps = clock.run("overlaps", find_interpenetrations, assembly) if opts.find_overlaps else []
     n = len(prepared)
     for o in overlaps:

@@ -168,3 +168,18 @@ def test_random_boxes_and_cylinders_contact_is_symmetric_and_matches_fcl(parts):
     for p in r.patches.values():
         assert p.area_m2 >= 0
         assert np.allclose(np.linalg.norm(p.cluster_normals, axis=1), 1.0)
+
+
+def test_open_shell_with_flipped_faces_still_gives_area_and_normal():
+    # the block exported open (no top face) and inside out: judged as a shell
+    cfg = block_on_plate()
+    plate, block = meshes(cfg)
+    up = block.face_normals[:, 2] > 0.5
+    shell = trimesh.Trimesh(block.vertices, block.faces[~up][:, ::-1], process=False)
+    assert not shell.is_watertight
+    r = compute_contacts([plate, shell], TOL, shells=[1])
+    assert r.liaison[0, 1]
+    assert r.patch(0, 1).area_m2 == pytest.approx(1600 * MM**2, rel=1e-6)
+    assert np.allclose(r.patch(0, 1).cluster_normals[0], [0, 0, 1])
+    # judged as if closed, the flipped faces look like they face away: no patch area
+    assert compute_contacts([plate, shell], TOL).patch(0, 1).area_m2 == 0.0
