@@ -188,3 +188,15 @@ def test_unreachable_viewer_never_breaks_the_recording(tmp_path):
     assert out.exists() and res.steps == {"ga": 4}
     assert res.live is None and any("no rerun viewer at" in w for w in res.warnings)
     assert "/ga/log" in read_rrd(out)
+
+
+def test_model_without_geometry_records_annotations_only(tmp_path):
+    """A model typed in from a paper has no meshes: text and plots, no 3D parts."""
+    out = tmp_path / "paper.rrd"
+    res = record(out, None, vb.model(), vb.plan())
+    rows = read_rrd(out)
+    assert res.steps == {"ga": 4}
+    assert not [e for e in rows if "/world/parts/" in e]
+    by_step = {t["step"]: c for t, c in rows["/ga/log"]}
+    assert by_step[3]["TextLog:text"][0].startswith("step 3/4: side along -x with gripper parallel_gripper")
+    assert "/convergence/ga/best" in rows
