@@ -151,8 +151,8 @@ def _extract(assembly: Assembly, stages: _Stages) -> Model:
         raise StageMissing(f"the extraction stage is not available ({err}); asmplan run cannot plan without it") from None
     try:
         return extract(assembly, progress=lambda s, f: stages.tick(f"extract: {s}", f))
-    except (ImportError, AttributeError) as err:
-        if isinstance(err, ImportError) and _missing(err, "extraction"):
+    except ImportError as err:  # a lazily imported extraction module that is not built
+        if _missing(err, "extraction"):
             raise StageMissing(f"the extraction stage is not available ({err}); asmplan run cannot plan without it") from None
         raise
 
