@@ -64,6 +64,8 @@ def load_assembly(
         raw = read_raw(path, tol)
         parts, name, base, fmt = _to_assembly_frame(raw, sc, findings), raw.name, raw.base_part, raw.format
         given = raw.kind_given
+    if sc is not None:  # a kind the sidecar gives is not guessed
+        given = given | {n for n, spec in sc.parts.items() if spec.kind is not None}
     _kinds_from_names([p for p in parts if p.name not in given], findings)
     parts = [p for p in parts if len(p.faces)] if any(len(p.faces) for p in parts) else []
     if not parts:
@@ -72,12 +74,17 @@ def load_assembly(
         if not np.isfinite(p.vertices).all():
             raise InputError(path, f"part {p.name!r} has NaN or infinite vertex coordinates")
     parts = [q for p in parts for q in _clean(p, tol, findings)]
+    if not parts:
+        raise InputError(path, "empty scene: every face is degenerate")
     if split_components:
         parts = [q for p in parts for q in split_part(p)]
     _unique_names(parts, findings)
     asm = Assembly(parts, source=path, name=(sc.name if sc and sc.name else name) or path.stem)
     asm.base_part = base
     asm.metadata = {"format": fmt, "sidecar": str(sc_path) if sc_path else None}
+    if not path.is_dir():
+        asm.metadata.update(source_meters_per_unit=raw.metadata.get("meters_per_unit"),
+                            source_up=raw.metadata.get("up"))
     if sc is not None:
         _apply_sidecar(asm, sc, findings)
     if asm.base_part is not None and asm.base_part not in asm.names:

@@ -148,3 +148,10 @@ def test_folder_without_part_files(tmp_path, capsys):
     (tmp_path / "readme.txt").write_text("no parts here")
     code, _, err = _run(capsys, str(tmp_path))
     _assert_one_line_error(code, err, tmp_path, "folder holds no part files")
+
+
+def test_all_faces_degenerate(tmp_path, capsys):
+    path = tmp_path / "flat.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n")
+    code, _, err = _run(capsys, str(path))
+    _assert_one_line_error(code, err, path, "empty scene: every face is degenerate")

@@ -52,6 +52,7 @@ def test_usd_millimetres_y_up_converted_once(tmp_path):
     np.testing.assert_allclose(b, [[0.090, -0.020, 0.035], [0.110, 0.020, 0.065]], atol=1e-9)
     assert part_stats(asm.parts[0]).volume_m3 == pytest.approx(0.02 * 0.03 * 0.04, rel=1e-9)
     assert asm.findings == []
+    assert (asm.metadata["source_meters_per_unit"], asm.metadata["source_up"]) == (0.001, "Y")
 
 
 def test_usd_unauthored_units_use_sidecar_else_usd_fallback(tmp_path):
