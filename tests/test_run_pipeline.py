@@ -35,3 +35,26 @@ def test_progress_reports_each_planner():
     seen: list[tuple[str, float]] = []
     _plan(vb.model(), RunOptions(budget_s=1.0), _Stages(lambda s, f: seen.append((s, f))), [])
     assert ("plan: exact", 0.0) in seen and ("plan: exact", 1.0) in seen and ("plan: ga", 1.0) in seen
+
+
+def test_a_missing_stage_is_named_not_faked(monkeypatch):
+    import sys
+
+    from asmplan.viz.pipeline import StageMissing, _dfa, _extract, _redesign, _tools
+
+    for mod in ("asmplan.tooling", "asmplan.dfa", "asmplan.extraction"):
+        monkeypatch.setitem(sys.modules, mod, None)  # import now fails as if not built
+    stages = _Stages(None)
+    model = vb.model()
+    model.tools = None
+    assert _tools(model, vb.assembly(), stages) is model and model.tools is None
+    plan = vb.plan()
+    assert _dfa(model, plan, RunOptions(), stages) is None and plan.merges == []
+    plan.merges = [["block", "bolt"]]
+    assert _redesign(vb.assembly(), plan, RunOptions(), stages, []) is None
+    reports = {r.name: r for r in stages.reports}
+    assert reports["tools"].status == "skipped" and "tooling stage not available" in reports["tools"].message
+    assert reports["dfa"].status == "skipped" and "DFA stage not available" in reports["dfa"].message
+    assert reports["redesign"].status == "skipped"
+    with pytest.raises(StageMissing, match="extraction stage is not available"):
+        _extract(vb.assembly(), stages)
