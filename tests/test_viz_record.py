@@ -154,7 +154,26 @@ def test_blueprint_lays_out_3d_views_text_and_plots(recorded):
         ("TextDocument", "ga/summary"), ("TextDocument", "sa/summary"),
         ("TextLog", "ga/log"), ("TextLog", "sa/log"),
         ("TimeSeries", "convergence"),
+        ("Graph", "ga/liaison"), ("Graph", "sa/liaison"),
     }
+
+
+def test_liaison_graph_follows_the_steps(recorded):
+    from asmplan.viz.rerun_log import GRAPH_CURRENT, GRAPH_PENDING, GRAPH_PLACED
+
+    _, _, rows = recorded
+    graph = rows["/ga/liaison"]
+    edges = [c["GraphEdges:edges"] for t, c in graph if c.get("GraphEdges:edges")][0]
+    assert sorted(tuple(sorted((e["first"], e["second"]))) for e in edges) == sorted(tuple(sorted(e)) for e in vb.LIAISON)
+    nodes = [c["GraphNodes:node_ids"] for t, c in graph if c.get("GraphNodes:node_ids")][0]
+    assert nodes == list(vb.BOXES)
+    colors = {t["step"]: c["GraphNodes:colors"] for t, c in graph if c.get("GraphNodes:colors")}
+
+    def rgba(rgb):
+        return (rgb[0] << 24) | (rgb[1] << 16) | (rgb[2] << 8) | 255
+
+    # step 3 places "side": base and block are in, bolt is still to come
+    assert colors[3] == [rgba(GRAPH_PLACED), rgba(GRAPH_PLACED), rgba(GRAPH_CURRENT), rgba(GRAPH_PENDING)]
 
 
 def test_several_plans_with_their_own_assembly(tmp_path):

@@ -26,6 +26,8 @@ BLOCKING = [
     ("-x", "side", "block"),
 ]
 
+LIAISON = [("base", "block"), ("base", "side"), ("block", "side"), ("block", "bolt")]
+
 
 def box(lo, hi) -> tuple[np.ndarray, np.ndarray]:
     """(8, 3) vertices and (12, 3) outward-facing triangles of an axis-aligned box."""
@@ -62,6 +64,10 @@ def model() -> Model:
         blocks[a, names.index(i), names.index(j)] = True
         blocks[opp[a], names.index(j), names.index(i)] = True
     m.blocks = blocks
+    liaison = np.zeros((n, n), dtype=bool)
+    for a, b in LIAISON:
+        liaison[names.index(a), names.index(b)] = liaison[names.index(b), names.index(a)] = True
+    m.liaison = liaison
     m.tools = {
         "base": [ToolChoice("fixture", "gripper", 4.0)],
         "block": [ToolChoice("parallel_gripper", "gripper", 2.0)],

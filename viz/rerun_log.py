@@ -11,6 +11,9 @@ Entity layout (one subtree per plan, ``<label>`` is the plan's label):
 ``<label>/world/blockers``
     LineStrips3D per step: from the current part to each placed part that
     blocks it along some direction (labelled with the direction).
+``<label>/liaison``
+    GraphNodes and GraphEdges (static) of the model's liaison matrix; node
+    colours per step: the current part, parts in place, parts to come.
 ``<label>/log``, ``<label>/step``, ``<label>/summary``
     TextLog line and Markdown TextDocument per step; the plan's totals.
 ``convergence/<label>/<series>``
@@ -54,6 +57,10 @@ log = logging.getLogger(__name__)
 
 Progress = Callable[[str, float], None]
 DEFAULT_PORT = 9876
+# liaison graph node colours: the part going in, parts in place, parts still to come
+GRAPH_CURRENT = (255, 80, 40)
+GRAPH_PLACED = (80, 140, 210)
+GRAPH_PENDING = (170, 170, 170)
 LIVE_FLUSH_S = 10.0  # how long to wait for a live viewer to take the data
 
 
@@ -104,12 +111,16 @@ def _normalise(
     return out
 
 
-def blueprint(labels: list[str], has_history: bool) -> Any:
-    """3D view(s) left; step documents and summaries (tabs), text log and convergence plots right."""
+def blueprint(labels: list[str], has_history: bool, graphs: list[str] | None = None) -> Any:
+    """3D view(s) left, liaison graph(s) below them; step documents and summaries (tabs),
+    text log and convergence plots right. ``graphs``: labels whose plan has a liaison graph."""
     import rerun.blueprint as rrb
 
     views3d = [rrb.Spatial3DView(origin=_entity(lb, "world"), name=f"{lb}: assembly") for lb in labels]
     left = views3d[0] if len(views3d) == 1 else (rrb.Horizontal(*views3d) if len(views3d) <= 3 else rrb.Tabs(*views3d))
+    gviews = [rrb.GraphView(origin=_entity(lb, "liaison"), name=f"{lb}: liaison graph") for lb in graphs or []]
+    if gviews:
+        left = rrb.Vertical(left, gviews[0] if len(gviews) == 1 else rrb.Tabs(*gviews), row_shares=[3, 1])
     texts = [rrb.TextDocumentView(origin=_entity(lb, "step"), name=f"{lb}: step") for lb in labels]
     texts += [rrb.TextDocumentView(origin=_entity(lb, "summary"), name=f"{lb}: summary") for lb in labels]
     logs = [rrb.TextLogView(origin=_entity(lb, "log"), name=f"{lb}: log") for lb in labels]
@@ -205,7 +216,8 @@ def record(
     views = [step_views(r.plan, r.assembly, r.model, options) for r in items]
     result = Recording(path=None, labels=[str(r.label) for r in items])
     has_history = any(r.plan.history for r in items)
-    bp = blueprint(result.labels, has_history)
+    graphs = [str(r.label) for r in items if r.model is not None and r.model.liaison is not None]
+    bp = blueprint(result.labels, has_history, graphs)
 
     if isinstance(target, rr.RecordingStream):
         _log_all(target, items, views, options, result, progress)
@@ -322,6 +334,13 @@ def _log_static(
     rec.log(_entity(label, "world"), rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.log(_entity(label, "summary"), rr.TextDocument(summary_markdown(plan, label), media_type=rr.MediaType.MARKDOWN), static=True)
     result.entities += [_entity(label, "summary"), _entity(label, "log"), _entity(label, "step")]
+    model = item.model
+    if model is not None and model.liaison is not None:
+        ent = _entity(label, "liaison")
+        rec.log(ent, rr.GraphNodes(model.names, labels=model.names, show_labels=True), static=True)
+        pairs = [(model.names[i], model.names[j]) for i, j in np.argwhere(np.triu(model.liaison, 1))]
+        rec.log(ent, rr.GraphEdges(pairs, graph_type="undirected"), static=True)
+        result.entities.append(ent)
     if asm is None:
         return {}
     in_plan = set(plan.sequence)
@@ -370,6 +389,14 @@ def _log_step(
     rec.set_time("anim", sequence=k * f)
     rec.log(_entity(label, "log"), rr.TextLog(sv.headline(n), level=rr.TextLogLevel.INFO))
     rec.log(_entity(label, "step"), rr.TextDocument(sv.markdown(n, item.plan.merges), media_type=rr.MediaType.MARKDOWN))
+    model = item.model
+    if model is not None and model.liaison is not None:
+        placed = {s.part for s in steps[:k]}
+        node_colors = [
+            GRAPH_CURRENT if name == sv.part else GRAPH_PLACED if name in placed else GRAPH_PENDING
+            for name in model.names
+        ]
+        rec.log(_entity(label, "liaison"), rr.GraphNodes.from_fields(colors=node_colors))
     if item.assembly is None:
         return
     ent = _entity(label, "world", "parts", sv.part)
