@@ -19,7 +19,9 @@ Each metaheuristic runs ``--seeds`` times in two configurations:
   ``--timed-from`` (120) parts and more, ``--timed-seeds`` (3) seeds.
 
 Prints one table and writes ``bench/results/planners.csv``; the gap is
-``(cost - reference) / max(|reference|, 1)``. Times are medians of the runs.
+``(cost - reference) / max(|reference|, 1)``; "at ref" counts the runs that
+reach the reference (the optimum when it is proven). Times are medians of the
+runs, wall clock (on a shared machine they vary with the load).
 
 Usage::
 
@@ -165,7 +167,7 @@ def main() -> None:
     for case in cases:
         rows += run_case(case, args)
 
-    head = ["problem", "n", "planner", "config", "reference", "runs", "feasible", "optimal", "mean gap", "max gap", "median s"]
+    head = ["problem", "n", "planner", "config", "reference", "runs", "feasible", "at ref", "mean gap", "max gap", "median s"]
     lines = [head]
     for r in rows:
         lines.append([
@@ -184,7 +186,7 @@ def main() -> None:
     with args.out.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["problem", "n", "planner", "config", "reference", "proven", "runs", "feasible",
-                    "optimal", "mean_gap", "max_gap", "median_s", "best_cost"])
+                    "at_reference", "mean_gap", "max_gap", "median_s", "best_cost"])
         for r in rows:
             w.writerow([r.problem, r.n, r.planner, r.config, r.reference, r.proven, r.runs, r.feasible,
                         r.optimal, r.mean_gap, r.max_gap, r.median_s, r.best_cost])
