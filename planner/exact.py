@@ -748,8 +748,9 @@ class ExactPlanner(Planner):
             )
         if out.sequence is None:
             if out.message:
-                raise InfeasibleError(
-                    f"exact planner: {out.message} before any feasible sequence was found"
+                raise PlanningError(
+                    f"exact planner: {out.message} before any feasible sequence was found;"
+                    " raise the budget or try a metaheuristic"
                 )
             from .diagnosis import diagnose
 

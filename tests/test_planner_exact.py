@@ -176,7 +176,19 @@ def test_exact_agrees_with_brute_force(case):
     assert r.evaluation.feasible
     assert r.evaluation.cost == pytest.approx(best, abs=1e-9)
     assert r.lower_bound == pytest.approx(best, abs=1e-9)
-    # the planner's own direction/tool choice scores the same as the evaluator's best choice
+    # under a tiny budget: a feasible answer whose proven bound never exceeds the optimum
+    for method in ("astar", "dp"):
+        try:
+            cut = solve(
+                problem, objective, "exact", Budget(max_states=3), params={"method": method}
+            )
+        except PlanningError as err:  # stopped before any complete sequence
+            assert not isinstance(err, InfeasibleError) and "budget" in str(err)
+            continue
+        assert problem.is_feasible(cut.sequence)
+        assert cut.lower_bound <= best + 1e-9 <= cut.evaluation.cost + 1e-9
+        assert cut.optimal is (cut.lower_bound >= cut.evaluation.cost - 1e-9)
+        # the planner's own direction/tool choice scores the same as the evaluator's best choice
     again = evaluate(problem, objective, r.sequence, r.evaluation.directions, r.evaluation.tools)
     assert again.cost == pytest.approx(r.evaluation.cost)
 
