@@ -43,6 +43,7 @@ class MethodOutput:
     ahead: np.ndarray
     overlap_m3: dict[tuple[int, int], float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    stats: dict[str, int] = field(default_factory=dict)  # e.g. pairs judged, rays cast
 
 
 MethodFn = Callable[[list[PreparedPart], np.ndarray, float, Tolerances], MethodOutput]
@@ -83,6 +84,7 @@ class BlockingResult:
     policy: str = "strict"
     overlap_fraction: dict[tuple[int, int], float] = field(default_factory=dict)
     contact_m: float = 0.0
+    stats: dict[str, int] = field(default_factory=dict)
 
 
 def frame(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

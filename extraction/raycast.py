@@ -36,6 +36,8 @@ from .tolerances import Tolerances
 _BUNDLE = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 # grid phase: an irrational fraction keeps samples off the round positions CAD edges sit on
 _PHASE = 0.5 + 0.0618034
+# witnesses whose bundles are confirmed per cast
+_CONFIRM_CHUNK = 64
 
 
 @dataclass
@@ -123,8 +125,16 @@ def _cast(sc: _Scene, rays: np.ndarray, d: np.ndarray, eps_t: float, shell_h: fl
     return _Events(ev.ray[ok], ev.t[ok], ev.delta[ok])
 
 
+def _order(ray: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Permutation sorting by (ray, t): one float key, much faster than a lexsort."""
+    if len(t) == 0:
+        return np.zeros(0, dtype=np.int64)
+    lo, span = float(t.min()), float(np.ptp(t))
+    return np.argsort(ray + (t - lo) / (span * 1.0001 + 1e-300), kind="stable")
+
+
 def _sorted(ray: np.ndarray, t: np.ndarray, delta: np.ndarray) -> _Events:
-    order = np.lexsort((t, ray))
+    order = _order(ray, t)
     return _Events(ray[order], t[order], delta[order])
 
 
@@ -134,7 +144,7 @@ def _verdicts(ei: _Events, ej: _Events, nrays: int, tol_m: float, min_len: float
     t = np.concatenate([ei.t, ej.t])
     di = np.concatenate([ei.delta, np.zeros(len(ej.delta), np.int64)])
     dj = np.concatenate([np.zeros(len(ei.delta), np.int64), ej.delta])
-    order = np.lexsort((t, ray))
+    order = _order(ray, t)
     ray, t, di, dj = ray[order], t[order], di[order], dj[order]
     # every ray's events are balanced per part, so global running sums are per-ray depths
     in_i = np.cumsum(di) > 0
@@ -172,6 +182,41 @@ def _grid(lo: np.ndarray, hi: np.ndarray, target: int) -> tuple[np.ndarray, floa
     return np.column_stack([uu.ravel(), vv.ravel()]), area / (nu * nv)
 
 
+def _concat(evs: list[_Events]) -> _Events:
+    if not evs:
+        z = np.zeros(0, dtype=np.int64)
+        return _Events(z, z.astype(np.float64), z)
+    return _Events(
+        np.concatenate([e.ray for e in evs]),
+        np.concatenate([e.t for e in evs]),
+        np.concatenate([e.delta for e in evs]),
+    )
+
+
+def _pair_samples(rlo, rhi, cen, nonpar, i, j, erosion, tol):
+    """(samples (m, 2), how many are grid points, grid cell area) over a pair's shadow overlap."""
+    grid, cell = _grid(rlo, rhi, tol.ray_samples_per_pair)
+    samples = [grid]
+    # face centroids catch what the grid misses (thin parts, small features);
+    # one per cell of a grid four times finer is enough resolution
+    fine = 0.25 * np.sqrt(cell)
+    for q in (i, j):
+        c = cen[q]
+        m = nonpar[q] & np.all((c > rlo + erosion) & (c < rhi - erosion), axis=1)
+        idx = np.nonzero(m)[0]
+        if len(idx) == 0:
+            continue
+        if fine > 0:
+            cell_uv = np.floor((c[idx] - rlo) / fine).astype(np.int64)
+            keys = cell_uv[:, 0] * (int(cell_uv[:, 1].max()) + 1) + cell_uv[:, 1]
+            _, first = np.unique(keys, return_index=True)
+            idx = idx[np.sort(first)]
+        if len(idx) > tol.ray_centroids_per_part:
+            idx = idx[:: int(np.ceil(len(idx) / tol.ray_centroids_per_part))]
+        samples.append(c[idx])
+    return np.vstack(samples), len(grid), cell
+
+
 def raycast_blocking(
     parts: list[PreparedPart], vectors: np.ndarray, contact_m: float, tol: Tolerances
 ) -> MethodOutput:
@@ -193,6 +238,7 @@ def raycast_blocking(
     shell_h = max(erosion, 0.5 * contact_m)
     margin = 0.01 * scale + 10 * contact_m
     offsets = _BUNDLE * erosion
+    n_pairs = n_rays = 0
     for k, d in enumerate(np.asarray(vectors, dtype=np.float64)):
         u, v = frame(d)
         basis = np.column_stack([u, v, d])
@@ -204,35 +250,69 @@ def raycast_blocking(
         # broad phase: shadows overlapping by more than the bundle's width in u and v
         ov_lo = np.maximum(plo[:, None, :2], plo[None, :, :2])
         ov_hi = np.minimum(phi[:, None, :2], phi[None, :, :2])
-        cand = np.all(ov_hi - ov_lo > 2 * erosion, axis=2)
-        cand = np.triu(cand, 1)
-        for i, j in zip(*np.nonzero(cand), strict=True):
-            rlo, rhi = ov_lo[i, j], ov_hi[i, j]
-            grid, cell = _grid(rlo, rhi, tol.ray_samples_per_pair)
-            samples = [grid]
-            for q in (i, j):
-                c = cen[q]
-                m = nonpar[q] & np.all((c > rlo + erosion) & (c < rhi - erosion), axis=1)
-                idx = np.nonzero(m)[0]
-                if len(idx) > tol.ray_centroids_per_part:
-                    idx = idx[:: int(np.ceil(len(idx) / tol.ray_centroids_per_part))]
-                samples.append(c[idx])
-            s2 = np.vstack(samples)
-            m_s = len(s2)
-            pts = (s2[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
-            t0 = min(plo[i, 2], plo[j, 2]) - margin
-            origins = pts[:, :1] * u + pts[:, 1:2] * v + t0 * d
+        cand = np.triu(np.all(ov_hi - ov_lo > 2 * erosion, axis=2), 1)
+        pi, pj = (a.astype(np.int64) for a in np.nonzero(cand))
+        n_pairs += len(pi)
+        if len(pi) == 0:
+            continue
+        samples, owner, on_grid, cells = [], [], [], np.zeros(len(pi))
+        for p, (i, j) in enumerate(zip(pi, pj, strict=True)):
+            s2, n_grid, cells[p] = _pair_samples(
+                ov_lo[i, j], ov_hi[i, j], cen, nonpar, i, j, erosion, tol
+            )
+            samples.append(s2)
+            owner.append(np.full(len(s2), p))
+            on_grid.append(np.arange(len(s2)) < n_grid)
+        pts = np.vstack(samples)
+        own = np.concatenate(owner)
+        grid_mask = np.concatenate(on_grid)
+        t0 = np.minimum(plo[pi, 2], plo[pj, 2]) - margin
+
+        def judge(pts2: np.ndarray, own2: np.ndarray, d=d, u=u, v=v, pi=pi, pj=pj, t0=t0):
+            origins = pts2[:, :1] * u + pts2[:, 1:2] * v + t0[own2, None] * d
             rays = np.hstack([origins, np.broadcast_to(d, origins.shape)]).astype(np.float32)
-            ei = _cast(scenes[i], rays, d, eps_t, shell_h)
-            ej = _cast(scenes[j], rays, d, eps_t, shell_h)
-            j_ahead, i_ahead, ov = _verdicts(ei, ej, len(rays), contact_m, min_len)
-            # a sample witnesses only when its whole bundle does (erodes grazing rays away)
-            if j_ahead.reshape(m_s, len(_BUNDLE)).all(axis=1).any():
-                ahead[k, i, j] = True
-            if i_ahead.reshape(m_s, len(_BUNDLE)).all(axis=1).any():
-                ahead[k, j, i] = True
-            vol = float(ov.reshape(m_s, len(_BUNDLE))[: len(grid), 0].sum() * cell)
-            if vol > 0.0:
-                key = (int(i), int(j))
-                overlap_m3[key] = max(overlap_m3.get(key, 0.0), vol)
-    return MethodOutput(ahead, overlap_m3, [])
+            ev_i, ev_j = [], []
+            ri, rj = pi[own2], pj[own2]
+            for q in np.unique(np.concatenate([ri, rj])):
+                sub = np.nonzero((ri == q) | (rj == q))[0]
+                ev = _cast(scenes[q], rays[sub], d, eps_t, shell_h)
+                g = sub[ev.ray]
+                as_i = ri[g] == q
+                ev_i.append(_Events(g[as_i], ev.t[as_i], ev.delta[as_i]))
+                ev_j.append(_Events(g[~as_i], ev.t[~as_i], ev.delta[~as_i]))
+            return _verdicts(_concat(ev_i), _concat(ev_j), len(rays), contact_m, min_len)
+
+        # stage 1: the samples themselves
+        j_ahead, i_ahead, ov = judge(pts, own)
+        n_rays += 2 * len(pts)
+        vol = np.bincount(own[grid_mask], weights=ov[grid_mask], minlength=len(pi)) * cells
+        for p in np.nonzero(vol > 0.0)[0]:
+            key = (int(pi[p]), int(pj[p]))
+            overlap_m3[key] = max(overlap_m3.get(key, 0.0), float(vol[p]))
+        # stage 2: a sample witnesses only when its whole bundle does (this erodes
+        # rays grazing a shared face away); bundles are cast for witnesses only, in
+        # rounds of a few witnesses per pair, until each pair confirms or runs out
+        for wit, forward in ((j_ahead, True), (i_ahead, False)):
+            idx = np.nonzero(wit)[0]
+            if len(idx) == 0:
+                continue
+            # rank of each witness within its pair
+            first = np.searchsorted(own[idx], own[idx], side="left")
+            rank = np.arange(len(idx)) - first
+            done = np.zeros(len(pi), dtype=bool)
+            for r0 in range(0, int(rank.max()) + 1, _CONFIRM_CHUNK):
+                sel = idx[(rank >= r0) & (rank < r0 + _CONFIRM_CHUNK) & ~done[own[idx]]]
+                if len(sel) == 0:
+                    break
+                bundle = (pts[sel][:, None, :] + offsets[None, 1:, :]).reshape(-1, 2)
+                bown = np.repeat(own[sel], len(_BUNDLE) - 1)
+                ja, ia, _ = judge(bundle, bown)
+                n_rays += 2 * len(bundle)
+                ok = (ja if forward else ia).reshape(len(sel), len(_BUNDLE) - 1).all(axis=1)
+                done[own[sel][ok]] = True
+            for p in np.nonzero(done)[0]:
+                if forward:
+                    ahead[k, pi[p], pj[p]] = True
+                else:
+                    ahead[k, pj[p], pi[p]] = True
+    return MethodOutput(ahead, overlap_m3, [], {"pairs": n_pairs, "rays": n_rays})
