@@ -245,3 +245,29 @@ def test_record_a_run_folder(gear_run, tmp_path):
         assert "redesign (" in r.output and "/redesign/world/parts/shaft_1" in ents
     r = CliRunner().invoke(cli, ["record", str(tmp_path), "-o", str(tmp_path / "x.rrd")])
     assert r.exit_code != 0 and not (tmp_path / "x.rrd").exists()
+
+
+def test_every_compared_planner_really_ran(gear_run):
+    """Each metaheuristic shown beside the proven optimum ran its iterations (SA's default
+    ``levels=0`` means "as many as its cooling schedule takes", never zero)."""
+    from asmplan.plan import Plan
+
+    out, _ = gear_run
+    plans = {p.stem: Plan.load(p) for p in (out / "plans").glob("*.json")}
+    assert {"ga", "sa", "dpso", "aco"} <= set(plans)
+    for name in ("ga", "sa", "dpso", "aco"):
+        assert plans[name].iterations > 0, name
+        assert len(plans[name].history.get("best", [])) == plans[name].iterations, name
+
+
+def test_outputs_are_readable_by_others(gear_run):
+    """Results get the usual permissions (umask applied), not the private temp-file modes."""
+    import os
+    import stat
+
+    out, _ = gear_run
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(out.stat().st_mode) == 0o777 & ~umask
+    for name in FILES:
+        assert stat.S_IMODE((out / name).stat().st_mode) == 0o666 & ~umask, name

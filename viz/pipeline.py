@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -199,7 +198,8 @@ def _plan(model: Model, options: RunOptions, stages: _Stages, warnings: list[str
         # comparison with a proven optimum its own default iteration count is enough.
         cls = registry[name]
         its = cls.defaults.get(getattr(cls, "iterations_param", ""), None) if default_iterations else None
-        budget = Budget(time_s=max(seconds, 0.05), iterations=None if its is None else int(its))
+        # a default of 0 means "as many as the schedule takes" (SA's levels), not zero iterations
+        budget = Budget(time_s=max(seconds, 0.05), iterations=int(its) if its else None)
         result = solve(problem, objective, name, budget, options.seed)
         plan = result.to_plan(problem, objective)
         plan.model = model.name or model.source or None
@@ -345,7 +345,6 @@ def run_pipeline(
             files["manifest"] = outdir / MANIFEST
 
     stages.run("write", write)
-    _readable(outdir)
     return RunResult(outdir, plan, plans, model, files, stages.reports, warnings, dfa, after)
 
 
@@ -400,15 +399,6 @@ def _check_outdir(outdir: Path) -> None:
     if any(outdir.iterdir()) and not (outdir / MANIFEST).is_file():
         raise InputError(outdir, f"folder exists, is not empty and holds no {MANIFEST} from an earlier run; "
                                  "choose a new output folder (a run replaces its whole output folder)")
-
-
-def _readable(folder: Path) -> None:
-    """Give the results the usual permissions (umask applied): the temp folder was private (0700)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    folder.chmod(0o777 & ~umask)
-    for p in folder.rglob("*"):
-        p.chmod((0o777 if p.is_dir() else 0o666) & ~umask)
 
 
 def load_run(folder: str | Path) -> tuple[Any, Model, list[Any]]:
