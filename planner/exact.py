@@ -306,6 +306,10 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
         dir_opts.append(opts)
     aux = [(1 << r.part, r.release_mask) for r in problem.aux]
     dir_masks = [sum(1 << a for a in al) for al in problem.allowed]
+    # the base part goes first whatever precedence says, so its own predecessors are void
+    pred = list(problem.pred_mask)
+    if problem.base is not None:
+        pred[problem.base] = 0
     return Compiled(
         n=n,
         cd=cd,
@@ -331,8 +335,8 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
         ),
         want_d=cd > 0 or not problem.aux,
         dir_masks=dir_masks,
-        dir_chains=_chains(dir_masks, problem.pred_mask) if cd > 0 else [],
-        tool_chains=_chains(tool_mask, problem.pred_mask) if ct > 0 else [],
+        dir_chains=_chains(dir_masks, pred) if cd > 0 else [],
+        tool_chains=_chains(tool_mask, pred) if ct > 0 else [],
         aux=aux,
         setup=setup,
     )
