@@ -6,14 +6,17 @@ runs a Viterbi over (direction, tool in hand) states, which costs O(n D T)
 metaheuristics score tens of thousands of sequences, and need only the number.
 
 The cost separates: the only terms that depend on the choice of direction and
-tool are ``W_d * direction changes + W_t * tool changes`` (with ``W_d =
-w_direction_changes + w_time * reorientation_s`` and likewise for tools), and
-the two chains are independent. The fewest changes along a chain of option
-sets is found greedily: keep the intersection of the options while it is not
-empty, count a change and restart when it empties (a step with no direction
-restarts the chain for free, a part with no tool leaves the tool in hand).
-Everything else (task and set-up times, support, auxiliary-resource changes,
-infeasible steps) depends on the sequence alone.
+tool are ``W_d * direction changes`` and ``W_t * tool changes + w_time *
+(each step's time with its tool)`` (with ``W_d = w_direction_changes + w_time
+* reorientation_s`` and likewise for tools), and the two chains are
+independent. The fewest direction changes along a chain of option sets is
+found greedily: keep the intersection of the options while it is not empty,
+count a change and restart when it empties (a step with no direction
+restarts the chain for free). The tool chain, whose steps may also differ in
+time by tool, is a small dynamic programme over the tool in hand (a part
+with no tool leaves the tool in hand). Everything else (set-up times,
+support, auxiliary-resource changes, infeasible steps) depends on the
+sequence alone.
 
 :class:`FastCost` checks itself against ``evaluate`` on construction and
 declines (``ok`` false) for negative change weights, where the greedy minimum
@@ -78,6 +81,15 @@ class FastCost:
         self.w_feas = float(w["feasibility"])
         self.constant = float(objective.constant(problem))
         self.tools = [frozenset(t) if t else None for t in problem.tool_candidates]
+        # per part: [(tool, w_time * that step's time)], or None for a part without tools
+        self.tool_opts: list[list[tuple[str, float]] | None] = []
+        self.untooled_time: list[float] = []
+        for i, cands in enumerate(problem.tool_candidates):
+            self.untooled_time.append(self.w_time * _step_time(problem, i, None))
+            if cands:
+                self.tool_opts.append([(t, self.w_time * _step_time(problem, i, t)) for t in cands])
+            else:
+                self.tool_opts.append(None)
         self.allowed = [frozenset(a) for a in problem.allowed]
         self.sv = None if problem.support_value is None else np.asarray(problem.support_value, dtype=float)
         self.ok = self.w_dir >= 0 and self.w_tool >= 0
@@ -107,7 +119,6 @@ class FastCost:
         rest = 0.0
         prev = -1
         setup = p.setup_s
-        task = p.task_time_s
         for i in seq:
             dirs = p.feasible_directions(placed, i)
             if dirs:
@@ -115,11 +126,8 @@ class FastCost:
             else:
                 n_inf += 1
                 d_opts.append(self.allowed[i] or None)
-            if self.w_time:
-                t = float(task[i])
-                if prev >= 0 and setup:
-                    t += setup.get((prev, i), 0.0)
-                rest += self.w_time * t
+            if self.w_time and prev >= 0 and setup:
+                rest += self.w_time * setup.get((prev, i), 0.0)
             if self.w_res and p.aux:
                 before = {r.name for r in p.aux_present(placed)}
                 after = {r.name for r in p.aux_present(placed | 1 << i)}
@@ -131,6 +139,30 @@ class FastCost:
             m = self.sv[np.ix_(seq, seq)]
             rest -= self.w_stab * float(np.tril(m, -1).sum())
         dc = fewest_changes(d_opts, none_restarts=True) if self.w_dir else 0
-        tc = fewest_changes([self.tools[i] for i in seq]) if self.w_tool else 0
-        total = self.w_dir * dc + self.w_tool * tc + rest + self.w_feas * n_inf + self.constant
+        tools = self.tool_chain(seq)
+        total = self.w_dir * dc + tools + rest + self.w_feas * n_inf + self.constant
         return total, n_inf == 0
+
+    def tool_chain(self, seq: Sequence[int]) -> float:
+        """Least ``W_t * tool changes + w_time * step times`` over the tools of each step."""
+        w_tool = self.w_tool
+        state: dict[str | None, float] = {None: 0.0}  # tool in hand -> least cost so far
+        for i in seq:
+            opts = self.tool_opts[i]
+            if opts is None:  # no tool: the tool in hand stays, the part's own time is paid
+                u = self.untooled_time[i]
+                state = {t: c + u for t, c in state.items()}
+                continue
+            if None in state:  # nothing in hand yet: no change to pay
+                c0 = state[None]
+                state = {t: c0 + u for t, u in opts}
+                continue
+            best = min(state.values()) + w_tool
+            state = {t: min(state.get(t, best), best) + u for t, u in opts}
+        return min(state.values())
+
+
+def _step_time(problem: Problem, part: int, tool: str | None) -> float:
+    """``problem.step_time`` where the problem has it (seconds for ``part`` with ``tool``)."""
+    fn = getattr(problem, "step_time", None)
+    return float(fn(part, tool)) if fn is not None else float(problem.task_time_s[part])

@@ -271,7 +271,8 @@ def test_a_harder_problem_shows_the_gap() -> None:
 @given(n=st.integers(2, 10), seed=st.integers(0, 5000), form=st.sampled_from(FORMS), k=st.integers(0, 2**31))
 def test_fast_cost_equals_evaluate(n, seed, form, k) -> None:
     rng = np.random.default_rng(k)
-    for m in (random_model(n, seed=seed, task_times=True), random_blocked_model(max(n, 4), seed)):
+    # with task times, or timed by each fastener's tool (per-tool fastening times)
+    for m in (random_model(n, seed=seed, task_times=bool(seed % 2)), random_blocked_model(max(n, 4), seed)):
         m.extra["setup_times_s"] = [[m.parts[0].name, m.parts[-1].name, 5.0]]
         problem = Problem.from_model(m)
         obj = Objective(form=form, tool_change_s=1.5, reorientation_s=0.5)
