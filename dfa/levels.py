@@ -363,6 +363,41 @@ def _dn(dnames: list[str], d: int) -> str:
 
 
 # ------------------------------------------------------------------ fewest levels
+class _Completable:
+    """Memoised test: can every remaining part still be placed from this placed set?"""
+
+    def __init__(self, problem) -> None:
+        self.problem = problem
+        self.memo: dict[int, bool] = {problem.full: True}
+
+    def _children(self, mask: int) -> list[int]:
+        return [mask | 1 << i for i, _ in self.problem.feasible_moves(mask)]
+
+    def __call__(self, mask: int) -> bool:
+        memo = self.memo
+        if mask in memo:
+            return memo[mask]
+        stack = [(mask, iter(self._children(mask)))]
+        while stack:
+            m, it = stack[-1]
+            if memo.get(m):  # a child finished the assembly
+                stack.pop()
+                if stack:
+                    memo[stack[-1][0]] = True
+                continue
+            nxt = next(it, None)
+            if nxt is None:
+                memo[m] = False
+                stack.pop()
+                continue
+            if nxt in memo:
+                if memo[nxt]:
+                    memo[m] = True
+                continue
+            stack.append((nxt, iter(self._children(nxt))))
+        return memo[mask]
+
+
 @dataclass
 class FewestLevels:
     """The feasible sequence with fewest levels (then fewest direction changes).
@@ -391,8 +426,8 @@ def fewest_levels(
     options: DfaOptions | None = None,
     *,
     problem=None,
-    max_states: int = 400_000,
-    beam_width: int = 2_000,
+    max_states: int = 20_000,
+    beam_width: int = 1_000,
 ) -> FewestLevels:
     """Search all feasible sequences for the fewest levels after merging (seed 001 section 4).
 
@@ -411,39 +446,53 @@ def fewest_levels(
     link = link_matrix(facts, opt)
     compat = _compat(facts, opt)
     n = model.n
-    # state: (mask, last part, last dir, open group) -> ((-merges, dc), back key, part, dir, merged)
+    alive = _Completable(problem)
+    # state: (mask, last dir, open group) -> ((-merges, dc), back key, part, dir, merged); the
+    # open group ends with the last part whenever the last part can still take a merge
     layer: dict[tuple, tuple] = {}
     for i, _dirs in problem.feasible_moves(0):
-        layer[(1 << i, i, NONE, ())] = ((0, 0), None, i, NONE, False)
+        layer[(1 << i, NONE, ())] = ((0, 0), None, i, NONE, False)
     history = [layer]
     expanded = 0
     exact = True
+    moves_of: dict[int, list] = {}  # many states share a placed set
     for _step_k in range(1, n):
         new: dict[tuple, tuple] = {}
         for key, (score, *_rest) in layer.items():
-            mask, last, ld, grp = key
+            mask, ld, grp = key
+            last = grp[-1] if grp else NONE
             expanded += 1
-            for i, dirs in problem.feasible_moves(mask):
+            moves = moves_of.get(mask)
+            if moves is None:
+                moves = moves_of[mask] = problem.feasible_moves(mask)
+            for i, dirs in moves:
                 for d in dirs:
                     merged, g2 = _step(grp, last, ld, i, d, link, compat, opt.grouping)
                     dc = 1 if (ld >= 0 and d != ld) else 0
                     sc = (score[0] - (1 if merged else 0), score[1] + dc)
-                    nk = (mask | 1 << i, i, d, g2)
+                    nk = (mask | 1 << i, d, g2)
                     if nk not in new or sc < new[nk][0]:
                         new[nk] = (sc, key, i, d, merged)
         if not new:
             break
         if len(new) > max_states:
+            # beam: the best states among those from which the assembly can still be finished
             exact = False
-            keep = sorted(new, key=lambda s: new[s][0])[:beam_width]
+            keep = []
+            for k in sorted(new, key=lambda s: new[s][0]):
+                if alive(k[0]):
+                    keep.append(k)
+                    if len(keep) >= beam_width:
+                        break
             new = {k: new[k] for k in keep}
         layer = new
         history.append(layer)
+        moves_of.clear()
     full = (1 << n) - 1
     goals = [k for k in layer if k[0] == full]
     if not goals:
         raise InfeasibleError(f"{model.name or 'model'}: no feasible sequence to merge along")
-    key = min(goals, key=lambda s: (layer[s][0], s[1:3]))
+    key = min(goals, key=lambda s: (layer[s][0], s[1]))
     seq: list[int] = []
     chosen: list[tuple[int, bool]] = []
     for lay in reversed(history):

@@ -240,12 +240,59 @@ def merge_model(model: Model, groups: Sequence[Sequence[int | str]]) -> Model:
     return out
 
 
+def _greedy_disassembly(problem) -> list[int] | None:
+    """A feasible sequence by greedy disassembly, or None when greedy gets stuck.
+
+    Remove, while possible, a part that could have gone in last: no remaining
+    part needs it before itself and it can be inserted into the others. When
+    every predicate is monotone (fewer parts present never makes a removal
+    impossible: blocking, precedence, tool access, grasp), getting stuck proves
+    that no sequence exists; otherwise it proves nothing.
+    """
+    remaining = problem.full
+    order: list[int] = []
+    needed_by = [0] * problem.n  # parts that must come after i (i in their precedence mask)
+    for i in range(problem.n):
+        for j in range(problem.n):
+            if problem.pred_mask[i] >> j & 1:
+                needed_by[j] |= 1 << i
+    while remaining:
+        progressed = False
+        for p in range(problem.n):
+            if not remaining >> p & 1:
+                continue
+            rest = remaining & ~(1 << p)
+            if needed_by[p] & rest:
+                continue
+            if rest and problem.base == p:
+                continue
+            if (rest and problem.feasible_directions(rest, p)) or (not rest and problem.can_start(p)):
+                order.append(p)
+                remaining = rest
+                progressed = True
+                break
+        if not progressed:
+            return None
+    return order[::-1]
+
+
+def _monotone(problem) -> bool:
+    o = problem.options
+    return not (o.require_liaison or o.require_stability or problem.aux)
+
+
 def any_feasible(problem, max_states: int = 1_000_000) -> tuple[bool | None, list[int]]:
     """Whether some sequence assembles everything: (answer, a witness sequence).
 
-    Depth-first over placed sets with memory of dead ends; None when
-    ``max_states`` placed sets were visited without an answer.
+    Greedy disassembly first (exact and fast when every predicate is
+    monotone); otherwise depth-first over placed sets with memory of dead
+    ends, None when ``max_states`` placed sets were visited without an answer.
     """
+    seq = _greedy_disassembly(problem)
+    if seq is not None and problem.is_feasible(seq):
+        return True, seq
+    if seq is None and _monotone(problem):
+        return False, []
     full = problem.full
     dead: set[int] = set()
     path: list[int] = []

@@ -135,6 +135,7 @@ def minimum_parts(
     options: DfaOptions | None = None,
     total_time_s: float | None = None,
     problem_options=None,
+    max_states: int = 200_000,
 ) -> PartCountReport:
     """Answer the three questions per part in assembly order; the theoretical minimum count.
 
@@ -142,6 +143,8 @@ def minimum_parts(
         takes a feasible sequence found by depth-first search
     total_time_s : assembly time to use for the design efficiency (a plan's);
         None takes the model's task or tool times
+    max_states : placed sets the question-3 search may visit per pair before
+        answering "unknown" (counted as yes, and reported)
     """
     from ..planner import Problem
     from .levels import parse_sequence
@@ -150,7 +153,7 @@ def minimum_parts(
     problem = Problem.from_model(model, problem_options)
     assumptions: list[str] = []
     if sequence is None:
-        ok, seq = any_feasible(problem)
+        ok, seq = any_feasible(problem, max_states=max_states)
         if not ok:
             seq = list(range(model.n))
             assumptions.append("no feasible sequence found: parts are taken in model order")
@@ -177,11 +180,15 @@ def minimum_parts(
             same = facts.same_material[p, q]
             material = None if same is None else not same
             key = (min(p, q), max(p, q))
-            if key not in feasible_cache:
-                merged = merge_model(model, [[q, p]])
-                feasible_cache[key] = any_feasible(Problem.from_model(merged, problem_options))[0]
-            fz = feasible_cache[key]
-            separate = None if fz is None else not fz
+            if part.kind == "fastener" and override is not True:
+                separate = None  # the verdict is elimination whatever the answer: not worth a search
+            else:
+                if key not in feasible_cache:
+                    merged = merge_model(model, [[q, p]])
+                    feasible_cache[key] = any_feasible(Problem.from_model(merged, problem_options),
+                                                       max_states=max_states)[0]
+                fz = feasible_cache[key]
+                separate = None if fz is None else not fz
             answers = (moves, material, separate)
             v = PartVerdict(names[p], any(a is not False for a in answers), moves, material, separate,
                             merge_with=names[q])

@@ -96,3 +96,38 @@ def test_merge_model_keeps_the_conventions(model):
     for o in others:
         b = merged.index(model.names[o])
         assert merged.liaison[k, b] == (model.liaison[1, o] or model.liaison[2, o])
+
+
+@st.composite
+def blocked_models(draw):
+    n = draw(st.integers(2, 6))
+    half = draw(st.lists(st.booleans(), min_size=3 * n * n, max_size=3 * n * n))
+    blocks = np.zeros((6, n, n), dtype=bool)
+    for a in range(3):  # +x, +y, +z drawn; -x, -y, -z are their transposes
+        m = np.array(half[a * n * n:(a + 1) * n * n]).reshape(n, n)
+        np.fill_diagonal(m, False)
+        blocks[2 * a] = m
+        blocks[2 * a + 1] = m.T
+    parts = [PartInfo(name=f"p{k}") for k in range(n)]
+    base = draw(st.sampled_from([None, "p0"]))
+    return Model(parts=parts, blocks=blocks, base_part=base)
+
+
+@settings(max_examples=50, deadline=None)
+@given(blocked_models())
+def test_greedy_disassembly_decides_feasibility_like_exhaustive_search(model):
+    from functools import cache
+
+    from asmplan.dfa import any_feasible
+    from asmplan.planner import Problem
+
+    problem = Problem.from_model(model)
+
+    @cache
+    def completes(mask: int) -> bool:
+        return mask == problem.full or any(completes(mask | 1 << i) for i, _ in problem.feasible_moves(mask))
+
+    ok, seq = any_feasible(problem)
+    assert ok == completes(0)
+    if ok:
+        assert problem.is_feasible(seq)
