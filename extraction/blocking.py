@@ -182,7 +182,7 @@ def compute_blocking(
             )
     blocks = lenient if policy == "lenient" else strict
     return BlockingResult(
-        blocks, strict, heavy, method, timings, notes, policy, fraction, contact_m
+        blocks, strict, heavy, method, timings, notes, policy, fraction, contact_m, dict(out.stats)
     )
 
 

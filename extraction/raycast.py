@@ -273,8 +273,15 @@ def raycast_blocking(
             rays = np.hstack([origins, np.broadcast_to(d, origins.shape)]).astype(np.float32)
             ev_i, ev_j = [], []
             ri, rj = pi[own2], pj[own2]
-            for q in np.unique(np.concatenate([ri, rj])):
-                sub = np.nonzero((ri == q) | (rj == q))[0]
+            # the rays each part takes part in, grouped by part in one sort
+            member = np.concatenate([ri, rj])
+            ray_of = np.concatenate([np.arange(len(ri)), np.arange(len(rj))])
+            order = np.argsort(member, kind="stable")
+            member, ray_of = member[order], ray_of[order]
+            starts = np.concatenate([[0], np.flatnonzero(np.diff(member)) + 1, [len(member)]])
+            for a0, a1 in zip(starts[:-1], starts[1:], strict=True):
+                q = int(member[a0])
+                sub = np.sort(ray_of[a0:a1])
                 ev = _cast(scenes[q], rays[sub], d, eps_t, shell_h)
                 g = sub[ev.ray]
                 as_i = ri[g] == q
