@@ -12,7 +12,8 @@ For each size (parts) the cylinders' segment count is chosen to reach the
 triangle budget (default 10 parts: 25k, 50: 125k, 200: 500k, 500: 1M). Every
 stage of ``extract`` is timed (median of ``--repeat`` runs) and its peak
 Python-side memory measured (tracemalloc: numpy arrays, not the C++ BVHs);
-the process's peak RSS is printed too. The baseline, measured in the same run
+the process's peak RSS is printed too. ``cpu s`` is the process's CPU time
+(all threads): on a shared machine wall time is well above it. The baseline, measured in the same run
 on the same assembly, is the naive contact test: an fcl distance query for
 every one of the n(n-1)/2 pairs, which the broad phase avoids (``--baseline``
 up to a part count, default 200).
@@ -128,25 +129,25 @@ def naive_contacts(meshes, tol: float) -> float:
     return time.perf_counter() - t0
 
 
-def run_case(family: str, n: int, triangles: int, repeat: int, baseline_max: int) -> dict:
+def run_case(family: str, n: int, triangles: int, repeat: int, baseline_max: int, memory: bool = True) -> dict:
     asm = generate(family, n, triangles)
     tri = sum(len(p.faces) for p in asm.parts)
     times: dict[str, list[float]] = {s: [] for s in STAGES}
-    peaks: dict[str, float] = {}
+    cpu: list[float] = []
     total = []
     model = None
-    for k in range(repeat):
-        trace = k == 0  # memory once (tracemalloc slows allocation), times from every run
-        if trace:
-            tracemalloc.start()
+    for _ in range(repeat):
         t0 = time.perf_counter()
         model = extract(asm, ExtractOptions())
         total.append(time.perf_counter() - t0)
-        if trace:
-            peaks = dict(model.provenance.get("peak_memory_mb", {}))
-            tracemalloc.stop()
         for s in STAGES:
             times[s].append(model.provenance["timings_s"].get(s, float("nan")))
+        cpu.append(sum(model.provenance["cpu_s"].values()))
+    peaks: dict[str, float] = {}
+    if memory:  # a separate run: tracemalloc slows allocation, so it times nothing
+        tracemalloc.start()
+        peaks = dict(extract(asm, ExtractOptions()).provenance.get("peak_memory_mb", {}))
+        tracemalloc.stop()
     out = {
         "family": family,
         "parts": len(asm.parts),
@@ -154,6 +155,7 @@ def run_case(family: str, n: int, triangles: int, repeat: int, baseline_max: int
         "pairs": len(model.contacts),
         "broad": model.provenance["counts"]["broad_phase_pairs"],
         "total_s": statistics.median(total),
+        "cpu_s": statistics.median(cpu),
         "stages": {s: statistics.median(v) for s, v in times.items()},
         "peaks": peaks,
         "naive_s": None,
@@ -168,6 +170,11 @@ def run_case(family: str, n: int, triangles: int, repeat: int, baseline_max: int
     return out
 
 
+def _warm_up() -> None:
+    """Import the heavy libraries and run a tiny extraction once, so no case pays for imports."""
+    extract(generate("plates", 10, 2000), ExtractOptions())
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="10,50,200,500")
@@ -175,21 +182,23 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--triangles", default="", help="per size, e.g. 25000,125000,500000,1000000")
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--baseline", type=int, default=200, help="naive all-pairs baseline up to this many parts")
+    ap.add_argument("--no-memory", action="store_true", help="skip the tracemalloc run")
     args = ap.parse_args(argv)
+    _warm_up()
     sizes = [int(x) for x in args.sizes.split(",")]
     budgets = [int(x) for x in args.triangles.split(",")] if args.triangles else [2500 * s if s <= 200 else 2000 * s for s in sizes]
     from asmplan.cli.common import table
 
-    header = ["family", "parts", "triangles", "contacts", "broad pairs", "total s", *[f"{s} s" for s in STAGES],
+    header = ["family", "parts", "triangles", "contacts", "broad pairs", "total s", "cpu s", *[f"{s} s" for s in STAGES],
               "naive contacts s", "contacts/naive", "peak MB (stage)"]
     rows = []
     for fam in args.families.split(","):
         for n, tri in zip(sizes, budgets, strict=True):
-            r = run_case(fam, n, tri, args.repeat, args.baseline)
+            r = run_case(fam, n, tri, args.repeat, args.baseline, not args.no_memory)
             st = r["stages"]
             peak = max(r["peaks"].items(), key=lambda kv: kv[1], default=("-", float("nan")))
             rows.append([
-                fam, r["parts"], r["triangles"], r["pairs"], r["broad"], f"{r['total_s']:.2f}",
+                fam, r["parts"], r["triangles"], r["pairs"], r["broad"], f"{r['total_s']:.2f}", f"{r['cpu_s']:.2f}",
                 *[f"{st[s]:.2f}" for s in STAGES],
                 "-" if r["naive_s"] is None else f"{r['naive_s']:.2f}",
                 "-" if r["naive_s"] is None else f"{st['contacts'] / r['naive_s']:.2f}",

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry.assembly import Assembly, Finding
-from ..model import Direction, Model, PartInfo, axis_directions, parse_direction
+from ..model import Direction, Model, PartInfo, Resource, axis_directions, parse_direction
 from .tolerances import Tolerances
 
 log = logging.getLogger(__name__)
@@ -87,6 +87,7 @@ class _Clock:
     def __init__(self, progress: Progress | None) -> None:
         self.progress = progress
         self.timings: dict[str, float] = {}
+        self.cpu: dict[str, float] = {}
         self.peaks: dict[str, float] = {}
         self._done = 0.0
 
@@ -103,9 +104,10 @@ class _Clock:
         tracing = tracemalloc.is_tracing()
         if tracing:
             tracemalloc.reset_peak()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn(*args, progress=sub, **kwargs) if _takes_progress(fn) else fn(*args, **kwargs)
         self.timings[stage] = round(time.perf_counter() - t0, 4)
+        self.cpu[stage] = round(time.process_time() - c0, 4)  # all threads; below wall time when the machine is busy
         if tracing:
             self.peaks[stage] = round(tracemalloc.get_traced_memory()[1] / 2**20, 2)
         self._done = base + share
@@ -172,6 +174,51 @@ def _part_directions(assembly: Assembly, path: Any) -> dict[str, list[str]] | No
     return out or None
 
 
+def _resources(assembly: Assembly, path: Any) -> list[Resource]:
+    """Seed 002 robotic resources from the sidecar's ``[resources.<name>]`` tables.
+
+    Each table: ``kind`` ("grasp" or "auxiliary"), ``part = "name"`` or
+    ``parts = [names]`` (one resource of that name per part), and optionally
+    ``obstructs`` / ``blocked_by``: direction -> part names (see model.Resource).
+    """
+    given = assembly.metadata.get("resources") or {}
+    names = {n: k for k, n in enumerate(assembly.names)}
+    where = assembly.metadata.get("sidecar") or path
+    out: list[Resource] = []
+
+    def index(rname: str, nm: Any) -> int:
+        if nm not in names:
+            raise InputError(where, f"[resources.{rname}]: no part named {nm!r}")
+        return names[nm]
+
+    def by_direction(rname: str, key: str, table: Any) -> dict[str, list[int]]:
+        if not isinstance(table, dict):
+            raise InputError(where, f"[resources.{rname}] {key} must map directions to lists of part names")
+        out_d: dict[str, list[int]] = {}
+        for d, parts in table.items():
+            try:
+                dn = parse_direction(d)
+            except ValueError as err:
+                raise InputError(where, f"[resources.{rname}] {key}: {err}") from None
+            if not isinstance(parts, list):
+                raise InputError(where, f"[resources.{rname}] {key}.{d} must be a list of part names")
+            out_d[dn] = sorted({index(rname, nm) for nm in parts})
+        return out_d
+
+    for rname, spec in given.items():
+        kind = spec.get("kind")
+        if kind not in ("grasp", "auxiliary"):
+            raise InputError(where, f"[resources.{rname}] kind must be 'grasp' or 'auxiliary', got {kind!r}")
+        served = spec.get("parts", [spec["part"]] if "part" in spec else None)
+        if not isinstance(served, list) or not served:
+            raise InputError(where, f"[resources.{rname}] needs part = \"name\" or parts = [names]")
+        obstructs = by_direction(rname, "obstructs", spec.get("obstructs", {}))
+        blocked_by = by_direction(rname, "blocked_by", spec.get("blocked_by", {}))
+        for nm in served:
+            out.append(Resource(str(rname), kind, index(rname, nm), dict(obstructs), dict(blocked_by)))
+    return out
+
+
 def _fastened(assembly: Assembly) -> set[tuple[int, int]]:
     names = {n: k for k, n in enumerate(assembly.names)}
     links = set()
@@ -204,6 +251,7 @@ def extract(assembly: Assembly, options: ExtractOptions | None = None, progress:
         raise InputError(path, str(err)) from None
     if not assembly.parts:
         raise InputError(path, "assembly has no parts")
+    resources = _resources(assembly, path)  # checked before the long stages
     tols = opts.tolerances.with_contact_mm(opts.contact_tol_mm)
     scale = assembly.scale_m
     tol_m = tols.contact(scale)
@@ -289,6 +337,7 @@ def extract(assembly: Assembly, options: ExtractOptions | None = None, progress:
         stability=sup.stability,
         tool_access=tools.tool_access,
         part_directions=_part_directions(assembly, path),
+        resources=resources,
         base_part=assembly.base_part,
         overlaps=list(overlaps),
         findings=findings,
@@ -313,6 +362,7 @@ def extract(assembly: Assembly, options: ExtractOptions | None = None, progress:
                 "tool_access": "fcl cylinder along the fastener axis on its tool side vs part BVHs",
             },
             "timings_s": clock.timings,
+            "cpu_s": clock.cpu,
             "timings_detail_s": {"contacts": contacts.timings, "blocking": blk_timings},
             "counts": {
                 "parts": n,
