@@ -463,7 +463,7 @@ class IterativePlanner(Planner):
         assert run.best is not None
         problem = run.problem
         best = run.best
-        message = f"{self.name}: {run.iteration} iterations, {run.score.evaluations} evaluations"
+        message = f"{run.iteration} iterations, {run.score.evaluations} evaluations"
         if not best.feasible:
             fixed = repair(problem, best.sequence, FINAL_SEARCH_NODES, run.frontier) or construct(
                 problem, random_order(run.rng), FINAL_SEARCH_NODES, run.frontier
