@@ -249,3 +249,13 @@ def test_feasible_sequence_count_differs_from_the_papers_352(model):
         t = s.split("-")
         stack = [x for x in t if x in "234578"]
         assert stack == ["2", "3", "4", "5", "7", "8"] and t.index("6") < t.index("9")
+
+
+def test_table2_row6s_own_directions_are_infeasible_on_the_geometry(model):
+    """Feeding Table 2 row 6's direction string: part 6 along -y would pass through the collar."""
+    s, dirs, _ = TABLE2[6]
+    r = reduce_levels(model, seq_indices(model, s), dirs, case=1)
+    assert not r.feasible
+    assert r.sequence[r.infeasible_at] == "disc_6"
+    ok = reduce_levels(model, seq_indices(model, TABLE2[1][0]), TABLE2[1][1], case=1)
+    assert ok.feasible and ok.levels == 6
