@@ -217,6 +217,59 @@ def bench_generated(sizes: list[int], widths: list[int], seeds: int, time_s: flo
     print(table(rows, ["n", "width", "median s", "median expanded", "proven", "max gap"]))
 
 
+def grid(cx: int, cy: int, cz: int, seed: int) -> Model:
+    """A cx x cy x cz block of cubes: each blocks its neighbours along its row, column and stack.
+
+    Every part may take any of the six directions the geometry leaves open, so
+    this is the hard, geometric kind of problem (no precedence, no forced
+    directions); tools are 1-2 of four families at random.
+    """
+    rng = np.random.default_rng(seed)
+    cells = [(x, y, z) for z in range(cz) for y in range(cy) for x in range(cx)]
+    n = len(cells)
+    b = np.zeros((6, n, n), dtype=bool)  # +x -x +y -y +z -z
+    for i, (x, y, z) in enumerate(cells):
+        for j, (u, v, w) in enumerate(cells):
+            if i == j:
+                continue
+            if (y, z) == (v, w):
+                b[0 if u > x else 1, i, j] = True
+            if (x, z) == (u, w):
+                b[2 if v > y else 3, i, j] = True
+            if (x, y) == (u, v):
+                b[4 if w > z else 5, i, j] = True
+    fam = ["g1", "g2", "driver", "wrench"]
+    tools = {
+        f"c{i}": [
+            ToolChoice(str(t), "tool")
+            for t in rng.choice(fam, size=int(rng.integers(1, 3)), replace=False)
+        ]
+        for i in range(n)
+    }
+    return Model(parts=[PartInfo(f"c{i}") for i in range(n)], blocks=b, tools=tools, base_part="c0")
+
+
+def bench_grid(dims: list[tuple[int, int, int]], time_s: float) -> None:
+    print(f"Block grids, all six directions open (objective dc + tc; budget {time_s:g} s)")
+    rows = []
+    for d in dims:
+        p = Problem.from_model(grid(*d, 0))
+        r = solve(p, Objective("weighted"), "exact", Budget(time_s=time_s))
+        rows.append([
+            "x".join(map(str, d)), p.n, f"{r.elapsed_s:.3f}", r.extra["states_expanded"], r.optimal,
+            f"{r.evaluation.cost:g}", f"{r.lower_bound:g}", f"{100 * (r.gap or 0):.0f}%",
+        ])  # fmt: skip
+        print(
+            table(
+                rows[-1:], ["grid", "n", "s", "expanded", "proven", "cost", "bound", "gap"]
+            ).splitlines()[-1]
+        )
+        sys.stdout.flush()
+    print()
+    print(table(rows, ["grid", "n", "s", "expanded", "proven", "cost", "bound", "gap"]))
+    print()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
@@ -224,6 +277,12 @@ def main() -> None:
     rep = 5 if args.quick else 21
     bench_motor(rep)
     bench_gearbox(1 if args.quick else 3)
+    dims = (
+        [(2, 2, 2), (3, 2, 2), (3, 3, 2)]
+        if args.quick
+        else [(2, 2, 2), (3, 2, 2), (3, 3, 2), (3, 3, 3), (4, 4, 3)]
+    )
+    bench_grid(dims, 10.0 if args.quick else 20.0)
     sizes = [10, 20, 30] if args.quick else [10, 20, 30, 40, 50, 60]
     bench_generated(
         sizes,
