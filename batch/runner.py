@@ -1,0 +1,214 @@
+"""Run many jobs: a local process pool or a Dask distributed cluster; resumable.
+
+:func:`run_batch` skips every job whose folder an earlier batch finished (same
+content hash and options, hence the same job id), runs the others on the
+chosen executor, and writes ``summary.csv`` and ``summary.parquet`` (one row
+per input, in input order). A lock file keeps two batches out of one folder;
+under it, staging folders left by a killed batch are removed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import logging
+import multiprocessing
+import os
+import shutil
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from .jobs import JobSpec, unique
+from .summary import COLUMNS, normalise, write_summary
+from .work import STAGING_PREFIX, JobOutcome, finished_row, run_job
+
+log = logging.getLogger(__name__)
+
+LOCK = ".batch.lock"
+# A job whose worker process died this many times (segfault, out of memory, killed) is failed.
+MAX_POOL_CRASHES = 2
+
+# (jobs done so far, jobs to run, the job just finished, its outcome)
+JobProgress = Callable[[int, int, JobSpec, JobOutcome], None]
+
+
+@dataclass
+class BatchResult:
+    """Rows in input order, the summary files, and counts by status."""
+
+    outdir: Path
+    rows: list[dict[str, Any]]
+    csv: Path
+    parquet: Path
+    counts: dict[str, int] = field(default_factory=dict)
+    executor: str = ""
+
+
+@contextlib.contextmanager
+def batch_lock(outdir: Path) -> Iterator[None]:
+    """Exclusive use of ``outdir`` (flock: released by the OS if this process dies)."""
+    outdir.mkdir(parents=True, exist_ok=True)
+    fd = os.open(outdir / LOCK, os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise InputError(outdir, "another asmplan batch is running in this folder") from None
+        yield
+    finally:
+        os.close(fd)
+
+
+def clean_staging(outdir: Path) -> int:
+    """Remove staging folders and temp files of killed jobs; returns how many."""
+    n = 0
+    for p in outdir.iterdir():
+        if p.name.startswith(STAGING_PREFIX) and p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+            n += 1
+        elif p.name.startswith((".summary.csv.", ".summary.parquet.")) and p.is_file():
+            p.unlink(missing_ok=True)
+            n += 1
+    return n
+
+
+def _local(todo: list[JobSpec], outdir: Path, workers: int, done: Callable[[JobSpec, JobOutcome], None]) -> None:
+    """A spawn-context process pool; a dead worker costs only the jobs it held (they are
+    retried in a fresh pool, and failed after MAX_POOL_CRASHES)."""
+    if workers <= 0:  # in this process: debugging, and the bench's no-pool baseline
+        for spec in todo:
+            done(spec, run_job(spec, str(outdir)))
+        return
+    crashes: dict[str, int] = {}
+    queue = list(todo)
+    ctx = multiprocessing.get_context("spawn")  # never fork a process holding threads or GL state
+    while queue:
+        with ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=ctx) as pool:
+            futures = {pool.submit(run_job, spec, str(outdir)): spec for spec in queue}
+            queue = []
+            pending = set(futures)
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    spec = futures[fut]
+                    try:
+                        done(spec, fut.result())
+                    except BrokenProcessPool:
+                        crashes[spec.job_id] = crashes.get(spec.job_id, 0) + 1
+                        if crashes[spec.job_id] >= MAX_POOL_CRASHES:
+                            done(spec, JobOutcome(spec.job_id, False, {
+                                "error": "WorkerDied: the worker process running this job died "
+                                         f"{crashes[spec.job_id]} times (crash, out of memory or killed)"}))
+                        else:
+                            queue.append(spec)
+        if queue:
+            log.warning("a worker process died; retrying %d job(s) in a new pool", len(queue))
+
+
+def open_client(scheduler: Any) -> tuple[Any, bool]:
+    """A ``distributed.Client`` for an address (tcp://HOST:PORT), a scheduler file, or a Client
+    already made; returns (client, whether we own it and must close it)."""
+    try:
+        from distributed import Client
+    except ImportError as err:  # pragma: no cover - a declared dependency
+        from ..errors import BackendMissing
+
+        raise BackendMissing(f"the Dask path needs dask[distributed] ({err}); pip install 'dask[distributed]'") from None
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    text = str(scheduler)
+    try:
+        if "://" in text:
+            return Client(text, timeout="20s"), True
+        path = Path(text)
+        if not path.is_file():
+            raise InputError(path, "not a scheduler address (tcp://HOST:PORT) nor a scheduler file")
+        return Client(scheduler_file=str(path), timeout="20s"), True
+    except OSError as err:  # includes asyncio/comm timeouts
+        raise InputError(text, f"cannot reach the Dask scheduler: {' '.join(str(err).split())}") from None
+
+
+def _dask(todo: list[JobSpec], outdir: Path, scheduler: Any, done: Callable[[JobSpec, JobOutcome], None]) -> None:
+    from distributed import as_completed
+
+    from .work import error_line
+
+    client, own = open_client(scheduler)
+    try:
+        tag = uuid.uuid4().hex[:8]  # fresh keys: a rerun must not get a cached result
+        futures = {client.submit(run_job, spec, str(outdir), key=f"asmplan-batch-{spec.job_id}-{tag}", pure=False): spec
+                   for spec in todo}
+        for fut in as_completed(list(futures)):
+            spec = futures[fut]
+            try:
+                outcome = fut.result()
+            except Exception as err:  # the worker died (KilledWorker) or the task could not run
+                outcome = JobOutcome(spec.job_id, False, {"error": error_line(err)})
+            done(spec, outcome)
+            fut.release()
+    finally:
+        if own:
+            client.close()
+
+
+def run_batch(
+    jobs: Sequence[JobSpec],
+    outdir: str | Path,
+    *,
+    workers: int = 1,
+    scheduler: Any = None,
+    progress: JobProgress | None = None,
+    summary_stem: str = "summary",
+) -> BatchResult:
+    """Run ``jobs`` into ``outdir`` (one ``asmplan run`` folder per job) and write the summary.
+
+    workers : local process-pool size (0: run in this process); ignored with ``scheduler``
+    scheduler : a Dask scheduler address, scheduler file or ``distributed.Client``
+    """
+    outdir = Path(outdir)
+    if outdir.exists() and not outdir.is_dir():
+        raise InputError(outdir, "exists and is not a folder")
+    with batch_lock(outdir):
+        stale = clean_staging(outdir)
+        if stale:
+            log.info("removed %d staging folder(s) of an interrupted batch", stale)
+        results: dict[str, tuple[str, dict[str, Any]]] = {}
+        todo: list[JobSpec] = []
+        for spec in unique(jobs):
+            row = finished_row(outdir, spec.job_id)
+            if row is not None:
+                results[spec.job_id] = ("skipped", row)
+            else:
+                todo.append(spec)
+        count = [0]
+
+        def done(spec: JobSpec, outcome: JobOutcome) -> None:
+            results[spec.job_id] = ("done" if outcome.ok else "failed", outcome.row)
+            count[0] += 1
+            if progress is not None:
+                progress(count[0], len(todo), spec, outcome)
+
+        if todo:
+            if scheduler is not None:
+                _dask(todo, outdir, scheduler, done)
+            else:
+                _local(todo, outdir, workers, done)
+        rows = []
+        for spec in sorted(jobs, key=lambda j: j.index):
+            status, row = results[spec.job_id]
+            rows.append(normalise({
+                **row, "index": spec.index, "input": spec.label, "job_id": spec.job_id, "status": status,
+                "options": json.dumps(spec.options, sort_keys=True),
+            }, list(COLUMNS)))
+        csv_path, pq_path = write_summary(outdir, rows, stem=summary_stem)
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    return BatchResult(outdir, rows, csv_path, pq_path, counts, "dask" if scheduler is not None else f"local:{workers}")
