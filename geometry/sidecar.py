@@ -62,6 +62,8 @@ class Sidecar:
     up: str | None = None
     base_part: str | None = None
     parts: dict[str, PartSpec] = field(default_factory=dict)
+    # [resources.<name>] tables as given (seed 002 robotic resources); read by extraction
+    resources: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 def find_sidecar(source: Path) -> Path | None:
@@ -87,9 +89,10 @@ def read_sidecar(path: str | Path) -> Sidecar:
         raise InputError(path, "sidecar is not a text (TOML) file") from None
     except tomllib.TOMLDecodeError as err:
         raise InputError(path, f"malformed sidecar TOML: {err}") from None
-    unknown = set(data) - {"assembly", "parts"}
+    unknown = set(data) - {"assembly", "parts", "resources"}
     if unknown:
-        raise InputError(path, f"unknown sidecar table(s) {sorted(unknown)}; expected [assembly] and [parts.<name>]")
+        raise InputError(path, f"unknown sidecar table(s) {sorted(unknown)}; expected [assembly], [parts.<name>] "
+                               "and [resources.<name>]")
     sc = Sidecar(path)
     asm = data.get("assembly", {})
     if not isinstance(asm, dict):
@@ -120,6 +123,10 @@ def read_sidecar(path: str | Path) -> Sidecar:
         if not isinstance(spec, dict):
             raise InputError(path, f"[parts.{name}] must be a table")
         sc.parts[name] = _part_spec(path, name, dict(spec))
+    resources = data.get("resources", {})
+    if not isinstance(resources, dict) or not all(isinstance(v, dict) for v in resources.values()):
+        raise InputError(path, "[resources] must hold tables [resources.<name>]")
+    sc.resources = {name: dict(spec) for name, spec in resources.items()}
     return sc
 
 

@@ -185,3 +185,40 @@ def write(asm, out_dir: Path, stem: str, sidecar: str) -> list[Path]:
     with atomic_path(paths[2]) as tmp:
         Path(tmp).write_text(sidecar, encoding="utf-8")
     return paths
+
+
+def lathe(profile: list[tuple[float, float]], n: int, centre: tuple[float, float] = (0.0, 0.0)):
+    """A solid of revolution about a z axis through ``centre``, as a manifold.
+
+    profile : closed loop of (radius, z) points in the (r, z) half-plane; a point
+        with radius 0 lies on the axis (a solid end). Every ring is
+        :func:`circle`'s polygon, so a bore or pin of the same radius and
+        segment count meets it exactly.
+    Built as a mesh directly (no booleans), so steps leave no sliver faces.
+    """
+    from manifold3d import Manifold, Mesh64
+
+    unit = circle(1.0, n)
+    verts: list[tuple[float, float, float]] = []
+    rings: list[list[int]] = []  # vertex ids of each profile point (one id on the axis)
+    for r, z in profile:
+        if r == 0.0:
+            rings.append([len(verts)] * n)
+            verts.append((centre[0], centre[1], z))
+        else:
+            rings.append(list(range(len(verts), len(verts) + n)))
+            verts.extend((r * ux + centre[0], r * uy + centre[1], z) for ux, uy in unit)
+    faces = []
+    k = len(profile)
+    for a in range(k):
+        ra, rb = rings[a], rings[(a + 1) % k]
+        for s in range(n):
+            s1 = (s + 1) % n
+            tri = [(ra[s], ra[s1], rb[s1]), (ra[s], rb[s1], rb[s])]
+            faces.extend(t for t in tri if len(set(t)) == 3)
+    v = np.array(verts, dtype=np.float64)
+    f = np.array(faces, dtype=np.uint64)
+    m = Manifold(Mesh64(v, f))
+    if m.is_empty() or m.volume() <= 0:
+        m = Manifold(Mesh64(v, np.ascontiguousarray(f[:, ::-1])))
+    return m
