@@ -74,3 +74,15 @@ def test_bad_option_is_refused(stack_file, tmp_path):
     out = tmp_path / "m.json"
     r = CliRunner().invoke(cli, ["extract", str(stack_file), "-o", str(out), "--overlap-policy", "loose"])
     assert r.exit_code != 0 and not out.exists()
+
+
+def test_progress_bar_on_a_terminal(stack_file, tmp_path, monkeypatch):
+    import asmplan.cli.extract as mod
+
+    monkeypatch.setattr(mod, "progress_enabled", lambda: True)
+    out = tmp_path / "m.json"
+    r = CliRunner().invoke(cli, ["extract", str(stack_file), "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.output
+    assert {"prepare", "contacts", "blocking", "support", "tools"} <= set(r.stderr.split())  # stage labels, on stderr
+    summary = json.loads(r.stdout)
+    assert summary["parts"] == 3 and summary["contacts"] == 2 and Model.load(out).n == 3
