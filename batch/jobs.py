@@ -55,6 +55,18 @@ class JobSpec:
     extra: dict[str, Any] = field(default_factory=dict)  # e.g. a sweep variant's merges
 
 
+def resolve_options(options: dict[str, Any]) -> dict[str, Any]:
+    """Every job option (RunOptions defaults filled in); an unknown one is an InputError."""
+    from ..viz.pipeline import RunOptions
+
+    allowed = job_option_names()
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        raise InputError(None, f"unknown run option {unknown[0]!r}; valid: {', '.join(allowed)}")
+    full = RunOptions(**options).__dict__
+    return {k: full[k] for k in allowed}
+
+
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.+-]+", "_", text).strip("._") or "job"
 
@@ -79,7 +91,12 @@ def content_hash(source: Path) -> str:
 def make_job(index: int, label: str, source: Path, options: dict[str, Any], *,
              stem: str | None = None, timeout_s: float | None = None,
              extra: dict[str, Any] | None = None) -> JobSpec:
-    """A job for ``source`` with ``options``; the id hashes content and options (not the path)."""
+    """A job for ``source`` with ``options``; the id hashes content and options (not the path).
+
+    ``options`` are RunOptions fields; the defaults are filled in first, so the same run
+    named with fewer options has the same id.
+    """
+    options = resolve_options(options)
     digest = content_hash(source)
     canon = json.dumps({"content": digest, "options": options, "extra": extra or {}}, sort_keys=True)
     short = hashlib.sha256(canon.encode()).hexdigest()[:HASH_CHARS]

@@ -40,9 +40,12 @@ class SweepResult:
 
 
 def variants(candidates: Sequence[Sequence[str]], max_variants: int = MAX_VARIANTS) -> list[list[list[str]]]:
-    """Every subset of ``candidates`` whose groups share no part, smallest first, the baseline
-    (no merge) first of all; at most ``max_variants``."""
-    groups = [list(g) for g in candidates]
+    """Every subset of the distinct ``candidates`` whose groups share no part, smallest first,
+    the baseline (no merge) first of all; at most ``max_variants``."""
+    groups: list[list[str]] = []
+    for g in candidates:  # the same group proposed twice is one candidate
+        if frozenset(g) not in {frozenset(h) for h in groups}:
+            groups.append(list(g))
     out: list[list[list[str]]] = []
     for size in range(len(groups) + 1):
         for combo in itertools.combinations(range(len(groups)), size):
