@@ -195,3 +195,31 @@ def test_exact_planner_against_both_tables(model, idx):
     e2 = evaluate(res, o, r2.sequence)
     assert e2.feasible and e2.cost == 8  # Table 2's cost: it is optimal
     assert e2.totals["direction_changes"] == 0
+
+
+def test_bad_resource_tables_are_one_line_input_errors(tmp_path):
+    """A sidecar [resources.<name>] with a bad kind, part or direction names the sidecar and the table."""
+    import trimesh
+    from asmplan.errors import InputError
+    from asmplan.extraction import extract
+    from asmplan.geometry import Assembly, Part
+    from asmplan.geometry.sidecar import read_sidecar
+
+    box = trimesh.creation.box((0.01, 0.01, 0.01))
+    parts = [Part(name=f"p{k}", vertices=np.asarray(box.vertices) + [0.01 * k, 0, 0], faces=np.asarray(box.faces))
+             for k in range(2)]
+    for spec, problem in (
+        ({"kind": "gripper", "part": "p0"}, "kind must be 'grasp' or 'auxiliary'"),
+        ({"kind": "grasp", "part": "p9"}, "no part named 'p9'"),
+        ({"kind": "auxiliary", "part": "p0", "obstructs": {"down": ["p1"]}}, "obstructs"),
+        ({"kind": "grasp"}, "needs part"),
+    ):
+        asm = Assembly(parts=parts, name="two", metadata={"resources": {"R": spec}, "sidecar": "two.toml"})
+        with pytest.raises(InputError) as err:
+            extract(asm)
+        assert "[resources.R]" in str(err.value) and problem in str(err.value)
+        assert "two.toml" in str(err.value)
+    bad = tmp_path / "assembly.toml"
+    bad.write_text("resources = 3\n", encoding="utf-8")
+    with pytest.raises(InputError, match=r"\[resources\] must hold tables"):
+        read_sidecar(bad)
