@@ -74,6 +74,10 @@ class Compiled:
     dir_masks: list[int] = field(default_factory=list)  # per part: allowed directions as bits
     dir_chains: list[list[int]] = field(default_factory=list)  # precedence chains (see _chains)
     tool_chains: list[list[int]] = field(default_factory=list)
+    dir_chain_masks: list[int] = field(default_factory=list)
+    tool_chain_masks: list[int] = field(default_factory=list)
+    incremental: bool = False  # direction sets are static: bounds update from the parent's
+    obstructs_tool: list[int] = field(default_factory=list)  # per part: fasteners it would obstruct
     cache: dict[int, tuple | None] = field(default_factory=dict)
     moves_cache: dict[int, list[tuple[int, list[int]]]] = field(default_factory=dict)
     cache_limit: int = 4_000_000
@@ -94,7 +98,7 @@ class Compiled:
         if info is not False:
             return info
         lb = 0.0
-        kd = ud = kt = ut = 0
+        kd = ud = kt = ut = fdm = ftm = 0
         mono = self.monotone
         tb = self.tool_block
         for i in self.dir_order:
@@ -115,14 +119,10 @@ class Compiled:
                 if m and not m & ud:
                     ud |= m
                     kd += 1
+                    fdm |= 1 << i
         else:
             if self.ct > 0:
-                for i in self.tool_order:
-                    if not placed >> i & 1:
-                        m = self.tool_mask[i]
-                        if not m & ut:
-                            ut |= m
-                            kt += 1
+                kt, ut, ftm = self._tool_family(placed)
             dch = (
                 [_chain_count(c, self.dir_masks, placed) for c in self.dir_chains]
                 if self.cd > 0
@@ -133,12 +133,68 @@ class Compiled:
                 if self.ct > 0
                 else []
             )
-            info = (lb, kd, ud, kt, ut, dch, tch)
+            info = (lb, kd, ud, kt, ut, dch, tch, fdm, ftm)
         if len(self.cache) < self.cache_limit:
             self.cache[placed] = info
         return info
 
-    def h(self, placed: int, lp: int, d: int, t: int) -> float:
+    def _tool_family(self, placed: int) -> tuple[int, int, int]:
+        kt = ut = ftm = 0
+        for i in self.tool_order:
+            if not placed >> i & 1:
+                m = self.tool_mask[i]
+                if not m & ut:
+                    ut |= m
+                    kt += 1
+                    ftm |= 1 << i
+        return kt, ut, ftm
+
+    def child_info(self, parent: int, part: int) -> tuple | None:
+        """:meth:`set_info` of ``parent | part`` updated from the parent's, when that is exact.
+
+        With static direction sets (no blocking, no resources) the greedy
+        families only change when ``part`` was a member, and a chain's count
+        only when ``part`` is on it; everything else carries over.
+        """
+        child = parent | 1 << part
+        info = self.cache.get(child, False)
+        if info is not False:
+            return info
+        pinfo = self.cache.get(parent, False)
+        if not self.incremental or not pinfo:
+            return self.set_info(child)
+        lb, kd, ud, kt, ut, dch, tch, fdm, ftm = pinfo
+        if self.obstructs_tool[part] & ~child:
+            info = None  # it now sits in a remaining fastener's tool volume
+        else:
+            lb -= self.base_lb[part]
+            if fdm >> part & 1:
+                kd = ud = fdm = 0
+                for i in self.dir_order:
+                    if not child >> i & 1:
+                        m = self.dir_masks[i]
+                        if not m & ud:
+                            ud |= m
+                            kd += 1
+                            fdm |= 1 << i
+            if self.ct > 0 and ftm >> part & 1:
+                kt, ut, ftm = self._tool_family(child)
+            if dch:
+                dch = [
+                    _chain_count(c, self.dir_masks, child) if cm >> part & 1 else old
+                    for c, cm, old in zip(self.dir_chains, self.dir_chain_masks, dch, strict=True)
+                ]
+            if tch:
+                tch = [
+                    _chain_count(c, self.tool_mask, child) if cm >> part & 1 else old
+                    for c, cm, old in zip(self.tool_chains, self.tool_chain_masks, tch, strict=True)
+                ]
+            info = (lb, kd, ud, kt, ut, dch, tch, fdm, ftm)
+        if len(self.cache) < self.cache_limit:
+            self.cache[child] = info
+        return info
+
+    def h(self, placed: int, lp: int, d: int, t: int, parent: int = -1) -> float:
         """Lower bound on the cost still to come from state (placed, last part, d, t).
 
         Per remaining part its least own cost; then, for direction changes, a
@@ -148,10 +204,13 @@ class Compiled:
         Without auxiliary resources blocking only grows, so a remaining part
         with no open direction left makes the state a dead end (infinite bound).
         """
-        info = self.set_info(placed)
+        if parent >= 0:
+            info = self.child_info(parent, (placed & ~parent).bit_length() - 1)
+        else:
+            info = self.set_info(placed)
         if info is None:
             return math.inf
-        lb, kd, ud, kt, ut, dch, tch = info
+        lb, kd, ud, kt, ut, dch, tch, _, _ = info
         if self.uses_setup:
             rest = [i for i in range(self.n) if not placed >> i & 1]
             lb += sum(self.setup_lb[i] for i in rest)
@@ -310,6 +369,14 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
     pred = list(problem.pred_mask)
     if problem.base is not None:
         pred[problem.base] = 0
+    dir_chains = _chains(dir_masks, pred) if cd > 0 else []
+    tool_chains = _chains(tool_mask, pred) if ct > 0 else []
+    static = not problem.aux and all(m == 0 for opts in dir_opts for _, m in opts)
+    obstructs_tool = [0] * n
+    for j, m in enumerate(problem.tool_block_mask or []):
+        for k in range(n):
+            if m >> k & 1:
+                obstructs_tool[k] |= 1 << j
     return Compiled(
         n=n,
         cd=cd,
@@ -335,8 +402,12 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
         ),
         want_d=cd > 0 or not problem.aux,
         dir_masks=dir_masks,
-        dir_chains=_chains(dir_masks, pred) if cd > 0 else [],
-        tool_chains=_chains(tool_mask, pred) if ct > 0 else [],
+        dir_chains=dir_chains,
+        tool_chains=tool_chains,
+        dir_chain_masks=[sum(1 << i for i in c) for c in dir_chains],
+        tool_chain_masks=[sum(1 << i for i in c) for c in tool_chains],
+        incremental=static,
+        obstructs_tool=obstructs_tool,
         aux=aux,
         setup=setup,
     )
@@ -393,7 +464,7 @@ def _dive(
         placed, lp, d, t = state
         ch = []
         for c, i, a, tt, ts in _children(problem, cp, placed, lp, d, t):
-            f = g + c + cp.h(placed | 1 << i, i, a, ts)
+            f = g + c + cp.h(placed | 1 << i, i, a, ts, placed)
             if f < bound - EPS:
                 ch.append((f, c, i, a, tt, ts))
         ch.sort(key=lambda x: (x[0], x[2], x[3]))
@@ -520,7 +591,7 @@ def astar(
                 labels = set_labels.get(sk)
                 if labels is not None and _dominated(labels, a, ts, g2, cd, ct):
                     continue
-            f2 = g2 + cp.h(child_placed, key[1], a, ts)
+            f2 = g2 + cp.h(child_placed, key[1], a, ts, placed)
             if f2 >= best_cost - EPS:
                 continue
             if dominate:
