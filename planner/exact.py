@@ -455,7 +455,13 @@ def _children(problem: Problem, cp: Compiled, placed: int, lp: int, d: int, t: i
 
 
 def _dive(
-    problem: Problem, cp: Compiled, start, g0: float, node_limit: int, bound: float = math.inf
+    problem: Problem,
+    cp: Compiled,
+    start,
+    g0: float,
+    node_limit: int,
+    bound: float = math.inf,
+    deadline: float | None = None,
 ):
     """Depth-first completion from ``start``, cheapest bound first: (cost, path) or None."""
     full = problem.full
@@ -484,7 +490,9 @@ def _dive(
                 path.pop()
             continue
         nodes += 1
-        if nodes > node_limit:
+        if nodes > node_limit or (
+            deadline is not None and nodes % 64 == 0 and time.perf_counter() > deadline
+        ):
             return None
         _, c, i, a, tt, ts = nxt
         child = (state[0] | 1 << i, i if cp.uses_setup else -1, a, ts)
@@ -537,7 +545,7 @@ def astar(
 
     best_cost = math.inf
     best_path: list[tuple[int, int, int]] | None = None
-    dive = _dive(problem, cp, start, 0.0, dive_nodes)
+    dive = _dive(problem, cp, start, 0.0, dive_nodes, deadline=deadline)
     if dive is not None:
         best_cost, best_path = dive
 
@@ -569,7 +577,7 @@ def astar(
             best_cost = g
             break
         expanded += 1
-        if expanded % 256 == 0:
+        if expanded % 64 == 0:
             if len(g_best) > max_states:
                 stopped = f"state budget of {max_states} states reached"
             elif deadline is not None and time.perf_counter() > deadline:
@@ -606,13 +614,27 @@ def astar(
     if stopped and heap:
         # improve the incumbent: dive from the most promising open states
         tried = 0
+        # a tenth of the time budget (at least half a second) for these dives
+        extra_deadline = None
+        if budget.time_s is not None:
+            extra_deadline = time.perf_counter() + max(0.5, 0.1 * budget.time_s)
         for f, _, _, g, state in heapq.nsmallest(4 * final_dives, heap):
             if tried >= final_dives or f >= best_cost - EPS:
                 break
             if g > g_best.get(state, math.inf) + EPS:
                 continue
             tried += 1
-            got = _dive(problem, cp, state, g, max(200, dive_nodes // final_dives), best_cost)
+            if extra_deadline is not None and time.perf_counter() > extra_deadline:
+                break
+            got = _dive(
+                problem,
+                cp,
+                state,
+                g,
+                max(200, dive_nodes // final_dives),
+                best_cost,
+                extra_deadline,
+            )
             if got is not None and got[0] < best_cost - EPS:
                 best_cost, best_path = got[0], _path_to(parent, state) + got[1]
 
@@ -664,7 +686,7 @@ def layered_dp(
     deadline = None if budget.time_s is None else t0 + budget.time_s
     best_cost = math.inf
     best_path = None
-    dive = _dive(problem, cp, (0, -1, -1, -1), 0.0, dive_nodes)
+    dive = _dive(problem, cp, (0, -1, -1, -1), 0.0, dive_nodes, deadline=deadline)
     if dive is not None:
         best_cost, best_path = dive
     cd, ct = max(cp.cd, 0.0), max(cp.ct, 0.0)
@@ -679,6 +701,9 @@ def layered_dp(
         nxt: dict[int, dict[Label, tuple[float, tuple | None]]] = {}
         for placed, labels in layer.items():
             expanded += 1
+            if expanded % 64 == 0 and deadline is not None and time.perf_counter() > deadline:
+                stopped = f"time budget of {budget.time_s:g} s reached"
+                break
             moves = cp.moves_cache.pop(placed, None) or problem.feasible_moves(placed)
             for i, dirs in moves:
                 child = placed | 1 << i
@@ -727,6 +752,12 @@ def layered_dp(
                 nxt[child] = keep
             else:
                 del nxt[child]
+        if stopped:
+            # mid-layer: every complete sequence passes through a label of this layer
+            for child, box in layer.items():
+                for key, (g, _) in box.items():
+                    lb_cut = min(lb_cut, g + cp.h(child, key[0], key[1], key[2]))
+            break
         total += sum(len(b) for b in nxt.values())
         layer = nxt
         layers.append(layer)
