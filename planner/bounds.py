@@ -1,0 +1,387 @@
+"""Lower bounds and step-cost tables for the exact planner (see :mod:`.exact`).
+
+:func:`compile_problem` turns a (problem, objective) pair into per-part
+tables; :meth:`Compiled.h` is the admissible bound on the cost still to come
+from a search state, built from per-part least costs, greedy families of
+pairwise disjoint direction / tool sets, precedence chains, and dead-end
+detection (module docstring of :mod:`.exact`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .objective import Objective
+from .problem import Problem
+
+
+@dataclass
+class Compiled:
+    """Per-part tables of one (problem, objective) pair for fast step costs and bounds."""
+
+    n: int
+    cd: float  # cost of one direction change (weight + reorientation time)
+    ct: float  # cost of one tool change
+    wr: float
+    wtime: float
+    ws: float
+    uses_setup: bool
+    tool_names: list[str]
+    tools: list[list[int]]  # per part: candidate tool indices ([-1]: none)
+    tool_mask: list[int]  # per part: bitmask over tool indices (0: none)
+    tool_extra: list[list[float]]  # per part and candidate: time cost above the least
+    own: list[float]  # per part: direction/tool-independent time cost
+    supp: list[list[tuple[int, int]]]  # per part: (j, s_ij != 0)
+    base_lb: list[float]  # per part: lower bound on its step cost (setup excluded)
+    setup_lb: list[float]  # per part: least setup time cost into it
+    dir_opts: list[list[tuple[int, int]]]  # per part: (direction bit, mask of parts blocking it)
+    monotone: bool  # blocking only grows with the placed set (no auxiliary resources)
+    tool_block: list[int] | None  # per part: parts that would obstruct its fastening tool
+    aux: list[tuple[int, int]]  # (part bit, release mask)
+    setup: dict[tuple[int, int], float] = field(default_factory=dict)
+    dir_order: list[int] = field(default_factory=list)  # parts, fewest allowed directions first
+    tool_order: list[int] = field(default_factory=list)  # tooled parts, fewest candidates first
+    want_d: bool = True
+    dir_masks: list[int] = field(default_factory=list)  # per part: allowed directions as bits
+    dir_chains: list[list[int]] = field(default_factory=list)  # precedence chains (see _chains)
+    tool_chains: list[list[int]] = field(default_factory=list)
+    dir_chain_masks: list[int] = field(default_factory=list)
+    tool_chain_masks: list[int] = field(default_factory=list)
+    incremental: bool = False  # direction sets are static: bounds update from the parent's
+    obstructs_tool: list[int] = field(default_factory=list)  # per part: fasteners it would obstruct
+    cache: dict[int, tuple | None] = field(default_factory=dict)
+    moves_cache: dict[int, list[tuple[int, list[int]]]] = field(default_factory=dict)
+    cache_limit: int = 4_000_000
+
+    def aux_state(self, placed: int) -> int:
+        out = 0
+        for k, (pbit, rel) in enumerate(self.aux):
+            if placed & pbit and rel & ~placed:
+                out |= 1 << k
+        return out
+
+    def set_info(self, placed: int) -> tuple | None:
+        """Bound data of a placed set (cached): static sum, direction and tool families.
+
+        Returns None for a dead end (a remaining part can never go in).
+        """
+        info = self.cache.get(placed, False)
+        if info is not False:
+            return info
+        lb = 0.0
+        kd = ud = kt = ut = fdm = ftm = 0
+        mono = self.monotone
+        tb = self.tool_block
+        for i in self.dir_order:
+            if placed >> i & 1:
+                continue
+            lb += self.base_lb[i]
+            if tb is not None and tb[i] & placed:
+                info = None  # its fastening tool can never get in again
+                break
+            if self.want_d:
+                m = 0
+                for bit, bm in self.dir_opts[i]:
+                    if not bm & placed:
+                        m |= bit
+                if not m and mono:
+                    info = None
+                    break
+                if m and not m & ud:
+                    ud |= m
+                    kd += 1
+                    fdm |= 1 << i
+        else:
+            if self.ct > 0:
+                kt, ut, ftm = self._tool_family(placed)
+            dch = (
+                [_chain_count(c, self.dir_masks, placed) for c in self.dir_chains]
+                if self.cd > 0
+                else []
+            )
+            tch = (
+                [_chain_count(c, self.tool_mask, placed) for c in self.tool_chains]
+                if self.ct > 0
+                else []
+            )
+            info = (lb, kd, ud, kt, ut, dch, tch, fdm, ftm)
+        if len(self.cache) < self.cache_limit:
+            self.cache[placed] = info
+        return info
+
+    def _tool_family(self, placed: int) -> tuple[int, int, int]:
+        kt = ut = ftm = 0
+        for i in self.tool_order:
+            if not placed >> i & 1:
+                m = self.tool_mask[i]
+                if not m & ut:
+                    ut |= m
+                    kt += 1
+                    ftm |= 1 << i
+        return kt, ut, ftm
+
+    def child_info(self, parent: int, part: int) -> tuple | None:
+        """:meth:`set_info` of ``parent | part`` updated from the parent's, when that is exact.
+
+        With static direction sets (no blocking, no resources) the greedy
+        families only change when ``part`` was a member, and a chain's count
+        only when ``part`` is on it; everything else carries over.
+        """
+        child = parent | 1 << part
+        info = self.cache.get(child, False)
+        if info is not False:
+            return info
+        pinfo = self.cache.get(parent, False)
+        if not self.incremental or not pinfo:
+            return self.set_info(child)
+        lb, kd, ud, kt, ut, dch, tch, fdm, ftm = pinfo
+        if self.obstructs_tool[part] & ~child:
+            info = None  # it now sits in a remaining fastener's tool volume
+        else:
+            lb -= self.base_lb[part]
+            if fdm >> part & 1:
+                kd = ud = fdm = 0
+                for i in self.dir_order:
+                    if not child >> i & 1:
+                        m = self.dir_masks[i]
+                        if not m & ud:
+                            ud |= m
+                            kd += 1
+                            fdm |= 1 << i
+            if self.ct > 0 and ftm >> part & 1:
+                kt, ut, ftm = self._tool_family(child)
+            if dch:
+                dch = [
+                    _chain_count(c, self.dir_masks, child) if cm >> part & 1 else old
+                    for c, cm, old in zip(self.dir_chains, self.dir_chain_masks, dch, strict=True)
+                ]
+            if tch:
+                tch = [
+                    _chain_count(c, self.tool_mask, child) if cm >> part & 1 else old
+                    for c, cm, old in zip(self.tool_chains, self.tool_chain_masks, tch, strict=True)
+                ]
+            info = (lb, kd, ud, kt, ut, dch, tch, fdm, ftm)
+        if len(self.cache) < self.cache_limit:
+            self.cache[child] = info
+        return info
+
+    def h(self, placed: int, lp: int, d: int, t: int, parent: int = -1) -> float:
+        """Lower bound on the cost still to come from state (placed, last part, d, t).
+
+        Per remaining part its least own cost; then, for direction changes, a
+        family of remaining parts whose still-open direction sets are pairwise
+        disjoint needs that many distinct directions (one fewer if the one in
+        hand serves a member, or before the first step); the same for tools.
+        Without auxiliary resources blocking only grows, so a remaining part
+        with no open direction left makes the state a dead end (infinite bound).
+        """
+        if parent >= 0:
+            info = self.child_info(parent, (placed & ~parent).bit_length() - 1)
+        else:
+            info = self.set_info(placed)
+        if info is None:
+            return math.inf
+        lb, kd, ud, kt, ut, dch, tch, _, _ = info
+        if self.uses_setup:
+            rest = [i for i in range(self.n) if not placed >> i & 1]
+            lb += sum(self.setup_lb[i] for i in rest)
+            if lp < 0 and rest:
+                lb -= max(self.setup_lb[i] for i in rest)  # the first part placed pays no setup
+        if kd or dch:
+            v = kd - 1 if d < 0 or ud >> d & 1 else kd
+            for cnt, first in dch:
+                w = cnt + (1 if d >= 0 and first and not first >> d & 1 else 0)
+                if w > v:
+                    v = w
+            lb += self.cd * max(v, 0)
+        if kt or tch:
+            v = kt - 1 if t < 0 or ut >> t & 1 else kt
+            for cnt, first in tch:
+                w = cnt + (1 if t >= 0 and first and not first >> t & 1 else 0)
+                if w > v:
+                    v = w
+            lb += self.ct * max(v, 0)
+        return lb
+
+
+def _chain_count(chain: list[int], masks: list[int], placed: int) -> tuple[int, int]:
+    """Changes needed to serve the unplaced parts of a precedence chain in order.
+
+    Greedy: keep the items common to consecutive parts; when none is left, one
+    change. Returns (changes, item set of the first unplaced part). The parts of
+    a chain are placed in chain order, so these changes happen between them and
+    one more is needed before the first when the item in hand does not serve it.
+    """
+    inter = -1
+    cnt = 0
+    first = 0
+    for p in chain:
+        if placed >> p & 1:
+            continue
+        m = masks[p]
+        if not first:
+            first = m
+        x = inter & m
+        if x:
+            inter = x
+        else:
+            cnt += 1
+            inter = m
+    return cnt, first
+
+
+def _chains(masks: list[int], pred: list[int], k: int = 8) -> list[list[int]]:
+    """Up to ``k`` precedence chains with the most forced changes of item (tool or direction).
+
+    Longest path over the transitive precedence order, an edge counting 1 when
+    the two parts share no item. Empty when the precedence has a cycle.
+    """
+    n = len(masks)
+    indeg = [bin(pred[i]).count("1") for i in range(n)]
+    succ: list[list[int]] = [[] for _ in range(n)]
+    for i in range(n):
+        for j in range(n):
+            if pred[i] >> j & 1:
+                succ[j].append(i)
+    order = [i for i in range(n) if indeg[i] == 0]
+    for i in order:
+        for s in succ[i]:
+            indeg[s] -= 1
+            if indeg[s] == 0:
+                order.append(s)
+    if len(order) < n:
+        return []
+    anc = [0] * n
+    for i in order:
+        m = 0
+        for j in range(n):
+            if pred[i] >> j & 1:
+                m |= anc[j] | 1 << j
+        anc[i] = m
+    best = [-1] * n
+    par = [-1] * n
+    for i in order:
+        if not masks[i]:
+            continue
+        best[i] = 0
+        a = anc[i]
+        while a:
+            low = a & -a
+            j = low.bit_length() - 1
+            a ^= low
+            if best[j] >= 0:
+                v = best[j] + (0 if masks[j] & masks[i] else 1)
+                if v > best[i]:
+                    best[i], par[i] = v, j
+    out = []
+    for e in sorted(range(n), key=lambda i: (-best[i], i))[:k]:
+        if best[e] <= 0:
+            break
+        c = [e]
+        while par[c[-1]] >= 0:
+            c.append(par[c[-1]])
+        out.append(c[::-1])
+    return out
+
+
+def compile_problem(problem: Problem, objective: Objective) -> Compiled:
+    w = objective.weights
+    wtime = float(w["time"])
+    cd = float(w["direction_changes"]) + wtime * objective.reorientation_s
+    ct = float(w["tool_changes"]) + wtime * objective.tool_change_s
+    wr = float(w["resource_changes"])
+    ws = float(w["stability"])
+    names: list[str] = []
+    for c in problem.tool_candidates:
+        for x in c:
+            if x not in names:
+                names.append(x)
+    tools = [[names.index(x) for x in c] or [-1] for c in problem.tool_candidates]
+    tool_mask = [sum(1 << k for k in ts if k >= 0) for ts in tools]
+    # extra time of each candidate tool over the part's least time, aligned with ``tools``
+    tool_extra = [
+        [
+            wtime * (problem.step_time(i, names[k]) - float(problem.task_time_s[i]))
+            if k >= 0
+            else 0.0
+            for k in tools[i]
+        ]
+        for i in range(problem.n)
+    ]
+    n = problem.n
+    setup = dict(problem.setup_s) if objective.uses_setup(problem) else {}
+    own = [wtime * float(problem.task_time_s[i]) for i in range(n)]
+    sv = problem.support_value if problem.support_value is not None else np.zeros((n, n), int)
+    supp = [[(j, int(sv[i, j])) for j in range(n) if j != i and sv[i, j]] for i in range(n)]
+    base_lb, setup_lb = [], []
+    for i in range(n):
+        lb = own[i]
+        credit = sum(s for _, s in supp[i])
+        if ws > 0:
+            lb -= ws * credit
+        lb += min(0.0, cd) + min(0.0, ct) + min(0.0, wr)
+        base_lb.append(lb)
+        sl = 0.0
+        if setup and wtime > 0:
+            sl = wtime * min([setup.get((j, i), 0.0) for j in range(n) if j != i] or [0.0])
+        setup_lb.append(sl)
+    dir_opts = []
+    for i in range(n):
+        opts = []
+        for a in problem.allowed[i]:
+            m = problem.block_mask[a][i]
+            if problem.grasp_block is not None:
+                m |= problem.grasp_block[a][i]
+            opts.append((1 << a, m))
+        dir_opts.append(opts)
+    aux = [(1 << r.part, r.release_mask) for r in problem.aux]
+    dir_masks = [sum(1 << a for a in al) for al in problem.allowed]
+    # the base part goes first whatever precedence says, so its own predecessors are void
+    pred = list(problem.pred_mask)
+    if problem.base is not None:
+        pred[problem.base] = 0
+    dir_chains = _chains(dir_masks, pred) if cd > 0 else []
+    tool_chains = _chains(tool_mask, pred) if ct > 0 else []
+    static = not problem.aux and all(m == 0 for opts in dir_opts for _, m in opts)
+    obstructs_tool = [0] * n
+    for j, m in enumerate(problem.tool_block_mask or []):
+        for k in range(n):
+            if m >> k & 1:
+                obstructs_tool[k] |= 1 << j
+    return Compiled(
+        n=n,
+        cd=cd,
+        ct=ct,
+        wr=wr,
+        wtime=wtime,
+        ws=ws,
+        uses_setup=bool(setup),
+        tool_names=names,
+        tools=tools,
+        tool_mask=tool_mask,
+        tool_extra=tool_extra,
+        own=own,
+        supp=supp,
+        base_lb=base_lb,
+        setup_lb=setup_lb,
+        dir_opts=dir_opts,
+        monotone=not problem.aux,
+        tool_block=problem.tool_block_mask,
+        dir_order=sorted(range(n), key=lambda i: (len(problem.allowed[i]), i)),
+        tool_order=sorted(
+            (i for i in range(n) if tool_mask[i]), key=lambda i: (tool_mask[i].bit_count(), i)
+        ),
+        want_d=cd > 0 or not problem.aux,
+        dir_masks=dir_masks,
+        dir_chains=dir_chains,
+        tool_chains=tool_chains,
+        dir_chain_masks=[sum(1 << i for i in c) for c in dir_chains],
+        tool_chain_masks=[sum(1 << i for i in c) for c in tool_chains],
+        incremental=static,
+        obstructs_tool=obstructs_tool,
+        aux=aux,
+        setup=setup,
+    )
