@@ -135,12 +135,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small cases only")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", default="", help="run the cases whose name contains this text")
     args = ap.parse_args()
     cases = [
         ("random", 10, 32),
         ("random", 50, 32),
         ("random", 200, 32),
         ("random", 200, 512),
+        ("random", 200, 1200),
         ("bolted", 14, 32),
         ("bolted", 56, 32),
         ("bolted", 210, 32),
@@ -148,31 +150,28 @@ def main() -> None:
     ]
     if args.quick:
         cases = [c for c in cases if c[1] <= 56]
-    rows = []
-    for kind, n, sections in cases:
-        asm = random_parts(n, sections) if kind == "random" else bolted_stacks(n, sections)
-        rep = args.repeat if n <= 60 else 1
-        row = {"case": f"{kind} n={n} sec={sections}", **_run(asm, "raycast", rep)}
-        if n <= 14:
-            row["sweep_s"] = _run(asm, "sweep", 1)["seconds"]
-        rows.append(row)
-    base = {}
-    for row in rows:
-        kind = row["case"].split()[0]
-        per_pair = row["seconds"] / max(row["pairs"], 1)
-        base.setdefault(kind, per_pair)
-        row["per_pair_ratio"] = per_pair / base[kind]
+    cases = [c for c in cases if args.only in f"{c[0]} n={c[1]} sec={c[2]}"]
     head = (
         f"{'case':28} {'parts':>5} {'tris':>8} {'pairs':>6} {'rays':>9} {'raycast s':>9} "
         f"{'cpu s':>7} {'x/pair':>6} {'peak MB':>7} {'sweep s':>8}"
     )
     print(head)
-    print("-" * len(head))
-    for r in rows:
+    print("-" * len(head), flush=True)
+    base: dict[str, float] = {}
+    for kind, n, sections in cases:
+        asm = random_parts(n, sections) if kind == "random" else bolted_stacks(n, sections)
+        rep = args.repeat if n <= 60 else 1
+        r = {"case": f"{kind} n={n} sec={sections}", **_run(asm, "raycast", rep)}
+        if n <= 14:
+            r["sweep_s"] = _run(asm, "sweep", 1)["seconds"]
+        # cost per judged pair relative to the smallest case of the same kind
+        per_pair = r["cpu_s"] / max(r["pairs"], 1)
+        base.setdefault(kind, per_pair)
         sw = f"{r['sweep_s']:8.2f}" if "sweep_s" in r else f"{'':8}"
         print(
             f"{r['case']:28} {r['parts']:5d} {r['tris']:8d} {r['pairs']:6d} {r['rays']:9d} "
-            f"{r['seconds']:9.2f} {r['cpu_s']:7.2f} {r['per_pair_ratio']:6.2f} {r['peak_mb']:7.1f} {sw}"
+            f"{r['seconds']:9.2f} {r['cpu_s']:7.2f} {per_pair / base[kind]:6.2f} {r['peak_mb']:7.1f} {sw}",
+            flush=True,
         )
 
 

@@ -37,7 +37,9 @@ _BUNDLE = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]
 # grid phase: an irrational fraction keeps samples off the round positions CAD edges sit on
 _PHASE = 0.5 + 0.0618034
 # witnesses whose bundles are confirmed per cast
-_CONFIRM_CHUNK = 64
+_CONFIRM_CHUNK = 16
+# samples judged per batch of pairs (bounds memory; one open3d call per part and batch)
+_RAYS_PER_BATCH = 200_000
 
 
 @dataclass
@@ -255,71 +257,129 @@ def raycast_blocking(
         n_pairs += len(pi)
         if len(pi) == 0:
             continue
-        samples, owner, on_grid, cells = [], [], [], np.zeros(len(pi))
+        all_samples, all_grid, all_cells = [], [], np.zeros(len(pi))
         for p, (i, j) in enumerate(zip(pi, pj, strict=True)):
-            s2, n_grid, cells[p] = _pair_samples(
+            s2, n_grid, all_cells[p] = _pair_samples(
                 ov_lo[i, j], ov_hi[i, j], cen, nonpar, i, j, erosion, tol
             )
-            samples.append(s2)
-            owner.append(np.full(len(s2), p))
-            on_grid.append(np.arange(len(s2)) < n_grid)
-        pts = np.vstack(samples)
-        own = np.concatenate(owner)
-        grid_mask = np.concatenate(on_grid)
-        t0 = np.minimum(plo[pi, 2], plo[pj, 2]) - margin
-
-        def judge(pts2: np.ndarray, own2: np.ndarray, d=d, u=u, v=v, pi=pi, pj=pj, t0=t0):
-            origins = pts2[:, :1] * u + pts2[:, 1:2] * v + t0[own2, None] * d
-            rays = np.hstack([origins, np.broadcast_to(d, origins.shape)]).astype(np.float32)
-            ev_i, ev_j = [], []
-            ri, rj = pi[own2], pj[own2]
-            # the rays each part takes part in, grouped by part in one sort
-            member = np.concatenate([ri, rj])
-            ray_of = np.concatenate([np.arange(len(ri)), np.arange(len(rj))])
-            order = np.argsort(member, kind="stable")
-            member, ray_of = member[order], ray_of[order]
-            starts = np.concatenate([[0], np.flatnonzero(np.diff(member)) + 1, [len(member)]])
-            for a0, a1 in zip(starts[:-1], starts[1:], strict=True):
-                q = int(member[a0])
-                sub = np.sort(ray_of[a0:a1])
-                ev = _cast(scenes[q], rays[sub], d, eps_t, shell_h)
-                g = sub[ev.ray]
-                as_i = ri[g] == q
-                ev_i.append(_Events(g[as_i], ev.t[as_i], ev.delta[as_i]))
-                ev_j.append(_Events(g[~as_i], ev.t[~as_i], ev.delta[~as_i]))
-            return _verdicts(_concat(ev_i), _concat(ev_j), len(rays), contact_m, min_len)
-
-        # stage 1: the samples themselves
-        j_ahead, i_ahead, ov = judge(pts, own)
-        n_rays += 2 * len(pts)
-        vol = np.bincount(own[grid_mask], weights=ov[grid_mask], minlength=len(pi)) * cells
-        for p in np.nonzero(vol > 0.0)[0]:
-            key = (int(pi[p]), int(pj[p]))
-            overlap_m3[key] = max(overlap_m3.get(key, 0.0), float(vol[p]))
-        # stage 2: a sample witnesses only when its whole bundle does (this erodes
-        # rays grazing a shared face away); bundles are cast for witnesses only, in
-        # rounds of a few witnesses per pair, until each pair confirms or runs out
-        for wit, forward in ((j_ahead, True), (i_ahead, False)):
-            idx = np.nonzero(wit)[0]
-            if len(idx) == 0:
-                continue
-            # rank of each witness within its pair
-            first = np.searchsorted(own[idx], own[idx], side="left")
-            rank = np.arange(len(idx)) - first
-            done = np.zeros(len(pi), dtype=bool)
-            for r0 in range(0, int(rank.max()) + 1, _CONFIRM_CHUNK):
-                sel = idx[(rank >= r0) & (rank < r0 + _CONFIRM_CHUNK) & ~done[own[idx]]]
-                if len(sel) == 0:
-                    break
-                bundle = (pts[sel][:, None, :] + offsets[None, 1:, :]).reshape(-1, 2)
-                bown = np.repeat(own[sel], len(_BUNDLE) - 1)
-                ja, ia, _ = judge(bundle, bown)
-                n_rays += 2 * len(bundle)
-                ok = (ja if forward else ia).reshape(len(sel), len(_BUNDLE) - 1).all(axis=1)
-                done[own[sel][ok]] = True
-            for p in np.nonzero(done)[0]:
-                if forward:
-                    ahead[k, pi[p], pj[p]] = True
-                else:
-                    ahead[k, pj[p], pi[p]] = True
+            all_samples.append(s2)
+            all_grid.append(n_grid)
+        t0_all = np.minimum(plo[pi, 2], plo[pj, 2]) - margin
+        # pairs in chunks of about _RAYS_PER_BATCH samples: bounded memory, few calls
+        counts = np.array([len(x) for x in all_samples])
+        bounds = [0]
+        acc = 0
+        for p, c in enumerate(counts):
+            acc += int(c)
+            if acc >= _RAYS_PER_BATCH:
+                bounds.append(p + 1)
+                acc = 0
+        if bounds[-1] != len(pi):
+            bounds.append(len(pi))
+        for b0, b1 in zip(bounds[:-1], bounds[1:], strict=True):
+            n_rays += _judge_chunk(
+                k,
+                d,
+                u,
+                v,
+                pi[b0:b1],
+                pj[b0:b1],
+                all_samples[b0:b1],
+                all_grid[b0:b1],
+                all_cells[b0:b1],
+                t0_all[b0:b1],
+                scenes,
+                ahead,
+                overlap_m3,
+                offsets,
+                eps_t,
+                shell_h,
+                contact_m,
+                min_len,
+            )
     return MethodOutput(ahead, overlap_m3, [], {"pairs": n_pairs, "rays": n_rays})
+
+
+def _judge_chunk(
+    k,
+    d,
+    u,
+    v,
+    pi,
+    pj,
+    samples_list,
+    grid_counts,
+    cells,
+    t0,
+    scenes,
+    ahead,
+    overlap_m3,
+    offsets,
+    eps_t,
+    shell_h,
+    contact_m,
+    min_len,
+) -> int:
+    """Judge one batch of pairs along direction k; fills ``ahead`` and ``overlap_m3``; returns rays cast."""
+    n_rays = 0
+    pts = np.vstack(samples_list)
+    own = np.concatenate([np.full(len(x), p) for p, x in enumerate(samples_list)])
+    grid_mask = np.concatenate(
+        [np.arange(len(x)) < g for x, g in zip(samples_list, grid_counts, strict=True)]
+    )
+
+    def judge(pts2: np.ndarray, own2: np.ndarray):
+        origins = pts2[:, :1] * u + pts2[:, 1:2] * v + t0[own2, None] * d
+        rays = np.hstack([origins, np.broadcast_to(d, origins.shape)]).astype(np.float32)
+        ev_i, ev_j = [], []
+        ri, rj = pi[own2], pj[own2]
+        # the rays each part takes part in, grouped by part in one sort
+        member = np.concatenate([ri, rj])
+        ray_of = np.concatenate([np.arange(len(ri)), np.arange(len(rj))])
+        order = np.argsort(member, kind="stable")
+        member, ray_of = member[order], ray_of[order]
+        starts = np.concatenate([[0], np.flatnonzero(np.diff(member)) + 1, [len(member)]])
+        for a0, a1 in zip(starts[:-1], starts[1:], strict=True):
+            q = int(member[a0])
+            sub = np.sort(ray_of[a0:a1])
+            ev = _cast(scenes[q], rays[sub], d, eps_t, shell_h)
+            g = sub[ev.ray]
+            as_i = ri[g] == q
+            ev_i.append(_Events(g[as_i], ev.t[as_i], ev.delta[as_i]))
+            ev_j.append(_Events(g[~as_i], ev.t[~as_i], ev.delta[~as_i]))
+        return _verdicts(_concat(ev_i), _concat(ev_j), len(rays), contact_m, min_len)
+
+    # stage 1: the samples themselves
+    j_ahead, i_ahead, ov = judge(pts, own)
+    n_rays += 2 * len(pts)
+    vol = np.bincount(own[grid_mask], weights=ov[grid_mask], minlength=len(pi)) * cells
+    for p in np.nonzero(vol > 0.0)[0]:
+        key = (int(pi[p]), int(pj[p]))
+        overlap_m3[key] = max(overlap_m3.get(key, 0.0), float(vol[p]))
+    # stage 2: a sample witnesses only when its whole bundle does (this erodes
+    # rays grazing a shared face away); bundles are cast for witnesses only, in
+    # rounds of a few witnesses per pair, until each pair confirms or runs out
+    for wit, forward in ((j_ahead, True), (i_ahead, False)):
+        idx = np.nonzero(wit)[0]
+        if len(idx) == 0:
+            continue
+        # rank of each witness within its pair
+        first = np.searchsorted(own[idx], own[idx], side="left")
+        rank = np.arange(len(idx)) - first
+        done = np.zeros(len(pi), dtype=bool)
+        for r0 in range(0, int(rank.max()) + 1, _CONFIRM_CHUNK):
+            sel = idx[(rank >= r0) & (rank < r0 + _CONFIRM_CHUNK) & ~done[own[idx]]]
+            if len(sel) == 0:
+                break
+            bundle = (pts[sel][:, None, :] + offsets[None, 1:, :]).reshape(-1, 2)
+            bown = np.repeat(own[sel], len(_BUNDLE) - 1)
+            ja, ia, _ = judge(bundle, bown)
+            n_rays += 2 * len(bundle)
+            ok = (ja if forward else ia).reshape(len(sel), len(_BUNDLE) - 1).all(axis=1)
+            done[own[sel][ok]] = True
+        for p in np.nonzero(done)[0]:
+            if forward:
+                ahead[k, pi[p], pj[p]] = True
+            else:
+                ahead[k, pj[p], pi[p]] = True
+    return n_rays
