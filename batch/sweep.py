@@ -19,10 +19,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
+from ..errors import AsmplanError, InputError
 from .jobs import JobSpec, content_hash, make_job
 from .runner import BatchResult, JobProgress, run_batch
 from .summary import read_summary, write_csv
+from .work import error_line
 
 RANK_COLUMNS = ("rank", "variant", "merges", "status", "parts", "levels_before", "feasible", "assembly_time_s",
                 "tool_changes", "direction_changes", "cost", "error", "job_id")
@@ -60,6 +61,10 @@ def variants(candidates: Sequence[Sequence[str]], max_variants: int = MAX_VARIAN
 
 def _name(merges: Sequence[Sequence[str]]) -> str:
     return "baseline" if not merges else "__".join("+".join(g) for g in merges)
+
+
+def _merges(merges: Sequence[Sequence[str]]) -> str:
+    return "; ".join(" + ".join(g) for g in merges)
 
 
 def rank_key(row: dict[str, Any]) -> tuple:
@@ -112,16 +117,23 @@ def sweep(
     assembly = load_assembly(source)
     tag = hashlib.sha256((content_hash(source) + json.dumps(candidates)).encode()).hexdigest()[:8]
     jobs = [base]
+    unbuilt: list[dict[str, Any]] = []  # variants whose geometry could not be merged
     for k, variant in enumerate(variants(candidates, max_variants)[1:], start=1):
         path = outdir / "variants" / f"v{k:02d}-{tag}.usda"
-        if not path.is_file():  # same source and candidates: same variant file, kept for a rerun
-            write_usd(redesign(assembly, variant, name=f"{assembly.name or source.stem} {_name(variant)}"), path)
-        jobs.append(make_job(k, _name(variant), path, options, stem=f"v{k:02d}", timeout_s=timeout_s,
+        try:
+            if not path.is_file():  # same source and candidates: same variant file, kept for a rerun
+                write_usd(redesign(assembly, variant, name=f"{assembly.name or source.stem} {_name(variant)}"), path)
+        except AsmplanError as err:  # one variant that cannot be built must not stop the others
+            unbuilt.append({"variant": _name(variant), "merges": _merges(variant), "status": "failed",
+                            "error": error_line(err)})
+            continue
+        jobs.append(make_job(len(jobs), _name(variant), path, options, stem=f"v{k:02d}", timeout_s=timeout_s,
                              extra={"merges": variant}))
     result = run_batch(jobs, outdir, workers=workers, scheduler=scheduler, progress=progress)
     rows = read_summary(result.csv)
-    ranked = sorted(({**r, "variant": _name(jobs[int(r["index"])].extra["merges"]), "merges": "; ".join(" + ".join(g) for g in jobs[int(r["index"])].extra["merges"])}
-                     for r in rows), key=rank_key)
+    ranked = sorted([*({**r, "variant": _name(jobs[int(r["index"])].extra["merges"]),
+                        "merges": _merges(jobs[int(r["index"])].extra["merges"])} for r in rows), *unbuilt],
+                    key=rank_key)
     for k, r in enumerate(ranked, start=1):
         r["rank"] = k
     path = outdir / "ranking.csv"

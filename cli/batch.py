@@ -106,7 +106,15 @@ def batch(inputs: tuple[str, ...], outdir: str, workers: int, scheduler: str | N
                                                                                     "parts", "feasible", "assembly_time_s",
                                                                                     "tool_changes", "error")}
                                                             for r in ranking]})
-        return
+    else:
+        _render(result, ranking)
+    if result.counts.get("failed"):  # main() prints it as one error line, exit status 1
+        from ..errors import AsmplanError
+
+        raise AsmplanError(f"{result.counts['failed']} of {len(result.rows)} job(s) failed (their error is in {result.csv})")
+
+
+def _render(result: Any, ranking: list[dict[str, Any]] | None) -> None:
     rows = [[r["index"], r["job_id"], r["status"], r["parts"] if r["parts"] is not None else "",
              {True: "yes", False: "no", None: ""}[r["feasible"]], _g(r["cost"]), _g(r["levels"]),
              _g(r["t_job_s"]), (r["error"] or "")[:100]] for r in result.rows]
@@ -117,10 +125,6 @@ def batch(inputs: tuple[str, ...], outdir: str, workers: int, scheduler: str | N
                            r["tool_changes"], r["direction_changes"]] for r in ranking],
                          ["rank", "variant", "status", "parts", "feasible", "time s", "tool changes", "dir changes"]))
     click.echo(", ".join(f"{v} {k}" for k, v in sorted(result.counts.items())) + f"; wrote {result.csv} and {result.parquet}")
-    if result.counts.get("failed"):  # main() prints it as one error line, exit status 1
-        from ..errors import AsmplanError
-
-        raise AsmplanError(f"{result.counts['failed']} of {len(result.rows)} job(s) failed (their error is in {result.csv})")
 
 
 def _g(v: Any) -> str:

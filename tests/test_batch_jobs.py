@@ -142,3 +142,27 @@ def test_ranking_feasible_then_levels_time_tools():
     ]
     order = sorted(range(len(rows)), key=lambda k: rank_key(rows[k]))
     assert order == [4, 1, 0, 2, 3]
+
+
+def test_cli_failed_jobs_give_one_error_line_and_a_summary(tmp_path):
+    from asmplan.cli.main import cli
+    from click.testing import CliRunner
+
+    (tmp_path / "a.stl").write_text("not an stl\n")
+    (tmp_path / "jobs.csv").write_text("input,planner\na.stl,ga\n")
+    out = tmp_path / "out"
+    runner = CliRunner()
+    res = runner.invoke(cli, ["batch", str(tmp_path / "a.stl"), str(tmp_path / "jobs.csv"), "-o", str(out),
+                              "--workers", "0", "--json"], standalone_mode=False, catch_exceptions=True)
+    from asmplan.errors import AsmplanError
+
+    assert isinstance(res.exception, AsmplanError) and "2 of 2 job(s) failed" in str(res.exception)
+    data = json.loads(res.stdout[res.stdout.index("{"):])
+    assert [r["status"] for r in data["rows"]] == ["failed", "failed"]
+    assert json.loads(data["rows"][1]["options"])["planner"] == "ga"
+    assert data["rows"][0]["job_id"] != data["rows"][1]["job_id"]  # same file, other options
+    assert all("a.stl" in r["error"] for r in data["rows"])
+    assert [r["status"] for r in read_summary(out / "summary.csv")] == ["failed", "failed"]
+    for args in (["batch", "-o", str(out)], ["batch", str(tmp_path / "a.stl"), "-o", str(out), "--merge", "a,b"]):
+        bad = runner.invoke(cli, args)
+        assert bad.exit_code == 2 and "Usage" in bad.output

@@ -162,14 +162,17 @@ def test_kill_midway_then_rerun_runs_only_the_missing_jobs(tmp_path):
 
 def test_sweep_ranks_the_merged_design_first(tmp_path):
     src = boxes(tmp_path / "four.usda")
-    res = sweep(src, tmp_path / "sweep", OPTS, [["block", "bolt"]], workers=2)
-    assert res.candidates == [["block", "bolt"]]
-    assert [r["variant"] for r in res.ranking] == ["block+bolt", "baseline"]
-    best, base = res.ranking
+    # a candidate naming no part of the assembly cannot be built: its variants fail, the others run
+    res = sweep(src, tmp_path / "sweep", OPTS, [["block", "bolt"], ["base", "nosuchpart"]], workers=2)
+    assert res.candidates == [["block", "bolt"], ["base", "nosuchpart"]]
+    assert [r["variant"] for r in res.ranking] == ["block+bolt", "baseline", "base+nosuchpart",
+                                                   "block+bolt__base+nosuchpart"]
+    assert all(r["status"] == "failed" and "nosuchpart" in r["error"] for r in res.ranking[2:])
+    best, base = res.ranking[:2]
     assert best["status"] == base["status"] == "done" and best["feasible"] == base["feasible"] == "true"
     assert (int(best["parts"]), int(base["parts"])) == (3, 4)
     assert best["merges"] == "block + bolt" and best["rank"] == 1
     ranking = read_summary(res.ranking_csv)
-    assert [r["variant"] for r in ranking] == ["block+bolt", "baseline"]
+    assert [r["variant"] for r in ranking][:2] == ["block+bolt", "baseline"] and len(ranking) == 4
     merged = Model.load(tmp_path / "sweep" / best["job_id"] / "model.json")
     assert "block+bolt" in merged.names and "bolt" not in merged.names
