@@ -4,4 +4,4 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 source "$root/scripts/bootstrap.sh"
 cd "$root"
-exec .venv/bin/asmplan info samples/gear9/gear9.usda "$@"
+exec .venv/bin/asmplan run samples/gear9/gear9.usda -o out/gear9 "$@"
