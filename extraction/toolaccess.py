@@ -45,7 +45,7 @@ class ToolDefaults:
     head_ratio : a fastener has a head where its radius exceeds the shank's by this factor
     """
 
-    radius_factor: float = 1.5
+    radius_factor: float = 1.25
     min_wall_m: float = 0.002
     length_m: float = 0.1
     clearance_rel: float = 0.02
@@ -193,8 +193,10 @@ def _rotation_to(d: np.ndarray) -> np.ndarray:
     z = np.array([0.0, 0.0, 1.0])
     v = np.cross(z, d)
     c = float(z @ d)
-    if np.linalg.norm(v) < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    if c > 1 - 1e-12:
+        return np.eye(3)
+    if c < -1 + 1e-9:  # (anti)parallel: the formula below divides by 1 + c
+        return np.diag([1.0, -1.0, -1.0])
     vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
     return np.eye(3) + vx + vx @ vx * (1 / (1 + c))
 

@@ -50,7 +50,7 @@ def test_bolted_joint_full_tool_access():
     assert bolt.side == "head" and np.allclose(bolt.direction, [0, 0, 1])
     # starts just above the head's underside (z = 22 mm), beyond what it bears on
     assert 22 * MM < bolt.start_m[2] < 24 * MM
-    assert bolt.radius_m == pytest.approx(1.5 * 8 * MM, rel=1e-3)  # 1.5 x head radius
+    assert bolt.radius_m == pytest.approx(1.25 * 8 * MM, rel=1e-3)  # 1.25 x head radius (a socket)
     assert nut.side == "free_face" and np.allclose(nut.direction, [0, 0, -1])
     assert -1 * MM < nut.start_m[2] < 0  # the socket covers the nut from its top face
 
@@ -100,3 +100,12 @@ def test_head_profile_and_axis():
     assert z_edge == pytest.approx(22 * MM, abs=0.2 * MM) and sign * p.axis[2] > 0
     assert looks_like_fastener(bolt, 1.3)
     assert not looks_like_fastener(zcyl(5, 0, 40), 1.3)  # a plain pin has no head
+
+
+@pytest.mark.parametrize("d", [(0, 0, 1), (0, 0, -1), (0, 1e-10, -1), (1, 0, 0), (0.6, 0, -0.8)])
+def test_tool_cylinder_rotation_takes_z_to_the_axis(d):
+    from asmplan.extraction.toolaccess import _rotation_to
+
+    d = np.asarray(d, float) / np.linalg.norm(d)
+    r = _rotation_to(d)
+    assert np.allclose(r @ [0, 0, 1], d) and np.allclose(r.T @ r, np.eye(3))
