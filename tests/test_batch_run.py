@@ -176,3 +176,11 @@ def test_sweep_ranks_the_merged_design_first(tmp_path):
     assert [r["variant"] for r in ranking][:2] == ["block+bolt", "baseline"] and len(ranking) == 4
     merged = Model.load(tmp_path / "sweep" / best["job_id"] / "model.json")
     assert "block+bolt" in merged.names and "bolt" not in merged.names
+
+
+def test_a_job_over_its_time_limit_fails_and_leaves_nothing(small_inputs, tmp_path):
+    jobs = collect_jobs(small_inputs[:1], OPTS, timeout_s=0.2)
+    res = run_batch(jobs, tmp_path / "out", workers=0)  # SIGALRM in this (main) thread
+    (row,) = res.rows
+    assert row["status"] == "failed" and row["error"].startswith("JobTimeout: job exceeded its time limit of 0.2 s")
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [".batch.lock", "summary.csv", "summary.parquet"]
