@@ -2,8 +2,8 @@
 
 Problems: every ``samples/*/model.json`` (each under its paper's objective
 form: seed 000's eq. 1 for the motor drive, seed 003's time for the gearbox
-tasks, the weighted count of direction and tool changes otherwise), the gear9
-geometry when extraction is available, and generated problems of 12, 30, 60,
+tasks, the weighted count of direction and tool changes otherwise), the gear9,
+motor drive (seed000) and bearing (seed002) geometry when extraction is available, and generated problems of 12, 30, 60,
 120 and 200 parts (:func:`asmplan.planner.synthetic.random_model`).
 
 The reference is the exact planner's proven optimum where it finishes within
@@ -72,6 +72,40 @@ def sample_cases(with_gear9: bool) -> list[Case]:
             out.append(Case("gear9 (extracted, weighted)", Problem.from_model(model), Objective(), False))
         except Exception as err:  # noqa: BLE001 - a bench should report, not stop
             print(f"gear9 skipped: {type(err).__name__}: {err}", file=sys.stderr)
+    if with_gear9:
+        out += extracted_sample_cases()
+    return out
+
+
+# samples built as geometry (samples/make_*.py): file, objective form, problem options,
+# whether tooling picks the tools (seed 002's tools are its grasp resources T1, T2 instead)
+EXTRACTED_SAMPLES = (
+    ("motor_drive", "motor_drive.usda", "seed000", {}, True),
+    ("bearing", "bearing.usda", "seed002", {"base": ""}, False),  # seed 002 Table 2: At1 holds part 6
+)
+
+
+def extracted_sample_cases() -> list[Case]:
+    """The seed samples extracted from their solids (tools selected), under their paper's objective."""
+    from asmplan.planner import Objective, Problem, ProblemOptions
+
+    out = []
+    for name, file, form, options, tooling in EXTRACTED_SAMPLES:
+        path = ROOT / "samples" / name / file
+        if not path.exists():
+            continue
+        try:
+            from asmplan.extraction import extract
+            from asmplan.geometry import load_assembly
+            from asmplan.tooling import select_tools
+
+            model = extract(load_assembly(path))
+            if tooling:
+                model = select_tools(model).apply(model)
+            problem = Problem.from_model(model, ProblemOptions(**options))
+            out.append(Case(f"{name} (extracted, {form})", problem, Objective(form=form), False))
+        except Exception as err:  # noqa: BLE001 - a bench should report, not stop
+            print(f"{name} skipped: {type(err).__name__}: {err}", file=sys.stderr)
     return out
 
 
@@ -155,7 +189,7 @@ def main() -> None:
     ap.add_argument("--timed-s", type=float, default=30.0, help="time budget of the 'timed' runs (0: none)")
     ap.add_argument("--timed-seeds", type=int, default=3, help="seeds of the 'timed' runs")
     ap.add_argument("--timed-from", type=int, default=120, help="smallest generated size with 'timed' runs")
-    ap.add_argument("--no-gear9", action="store_true", help="skip extracting the gear9 geometry")
+    ap.add_argument("--no-gear9", action="store_true", help="skip extracting sample geometry (gear9, motor drive, bearing)")
     ap.add_argument("--quick", action="store_true", help="samples and 12/30 parts, 3 seeds")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "planners.csv")
     args = ap.parse_args()
