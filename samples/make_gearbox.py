@@ -334,6 +334,7 @@ def rear_cover():
         disc(14.0, 155.0, 166.0),  # input shaft passage
         disc(18.0, 162.0, 166.0),  # O-ring 31 counterbore
         disc(8.0, 147.0, 166.0, DRAIN_XY),  # drain valve tapped blind hole
+        disc(12.0, 163.0, 166.0, DRAIN_XY),  # its spot face for the copper O-ring 28
     ]
     cuts += [disc(SCREW_HOLE, 144.0, 166.0, c) for c in screw_centres()]
     return solid - union(*cuts)
@@ -345,9 +346,9 @@ def screw(centre):
 
 
 def drain_valve():
-    """Item 30: hex head AF20 on the copper ring, shank d16 in the cover's tapped hole."""
+    """Item 30: hex head AF20 on the copper ring in the spot face, shank d16 in the tapped hole."""
     hexagon = circle(20.0 / math.sqrt(3.0), DRAIN_XY, n=6)
-    return disc(8.0, 152.0, 167.0, DRAIN_XY) + extrude(section(hexagon), 167.0, 175.0)
+    return disc(8.0, 152.0, 165.0, DRAIN_XY) + extrude(section(hexagon), 165.0, 173.0)
 
 
 def eye_bolt():
@@ -409,7 +410,7 @@ def build() -> list[Design]:
     ]
     d += [Design(27, k + 1, screw(c), "-z") for k, c in enumerate(screw_centres())]
     d += [
-        Design(28, 1, ring(8.0, 12.0, 165.0, 167.0, DRAIN_XY), "-z"),
+        Design(28, 1, ring(8.0, 12.0, 163.0, 165.0, DRAIN_XY), "-z"),
         Design(29, 1, disc(6.0, 147.0, 152.0, DRAIN_XY), "-z"),
         Design(30, 1, drain_valve(), "-z"),
         Design(31, 1, ring(12.0, 18.0, 162.0, 165.0), "-z"),
