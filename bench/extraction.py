@@ -16,7 +16,7 @@ the process's peak RSS is printed too. ``cpu s`` is the process's CPU time
 (all threads): on a shared machine wall time is well above it. The baseline, measured in the same run
 on the same assembly, is the naive contact test: an fcl distance query for
 every one of the n(n-1)/2 pairs, which the broad phase avoids (``--baseline``
-up to a part count, default 200).
+up to a part count, default 60).
 
 Usage:
     .venv/bin/python bench/extraction.py                    # all sizes, both families
@@ -181,7 +181,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--families", default="plates,shafts")
     ap.add_argument("--triangles", default="", help="per size, e.g. 25000,125000,500000,1000000")
     ap.add_argument("--repeat", type=int, default=1)
-    ap.add_argument("--baseline", type=int, default=200, help="naive all-pairs baseline up to this many parts")
+    ap.add_argument("--baseline", type=int, default=60, help="naive all-pairs baseline up to this many parts")
     ap.add_argument("--no-memory", action="store_true", help="skip the tracemalloc run")
     args = ap.parse_args(argv)
     _warm_up()
