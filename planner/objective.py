@@ -98,6 +98,16 @@ class Objective:
         merged.update({k: float(v) for k, v in self.weights.items()})
         object.__setattr__(self, "weights", merged)
 
+    def __hash__(self) -> int:  # weights is a dict: hash its items
+        return hash(
+            (
+                self.form,
+                tuple(sorted(self.weights.items())),
+                self.tool_change_s,
+                self.reorientation_s,
+            )
+        )
+
     def w(self, term: str) -> float:
         return float(self.weights[term])
 

@@ -309,3 +309,16 @@ def test_time_objective_uses_each_tools_own_fastening_time():
     assert ev.tools == ["gripper", "nutrunner"] and ev.totals["time_s"] == pytest.approx(3 + 4 + 2)
     slow = evaluate(p, Objective("time"), [0, 1], tools=[None, "hand_wrench"])
     assert slow.totals["time_s"] == pytest.approx(12.0)
+
+
+def test_objective_defaults_merge_and_hash():
+    o = Objective("seed000")
+    assert o.weights["direction_changes"] == 0.5 and o.weights["tool_changes"] == 0.5
+    w = Objective("weighted", {"tool_changes": 0.25})
+    assert w.weights["direction_changes"] == 1.0 and w.weights["tool_changes"] == 0.25
+    assert {w: 1}[Objective("weighted", {"tool_changes": 0.25})] == 1
+    assert w.to_dict()["weights"] == {
+        "direction_changes": 1.0,
+        "tool_changes": 0.25,
+        "feasibility": 100.0,
+    }
