@@ -103,3 +103,23 @@ def test_heavy_overlap_is_reported_and_lenient_ignores_its_blocking():
     # strict: the peg still comes out upwards, judged on its free material
     assert not strict.blocks[strict.direction_index("+z"), 1, 0]
     assert strict.liaison[0, 1] and strict.contacts[0].distance_m < 0
+
+
+def test_strict_interlock_that_lenient_frees_is_a_finding():
+    from types import SimpleNamespace
+
+    from asmplan.extraction.pipeline import _interlock_findings, interlocked_pairs
+
+    strict = np.zeros((6, 3, 3), dtype=bool)
+    strict[:, 0, 1] = strict[:, 1, 0] = True  # screw and hole: nothing separates them
+    strict[:, 1, 2] = strict[:, 2, 1] = True  # a genuinely captive pair (no overlap)
+    assert interlocked_pairs(strict) == [(0, 1), (1, 2)]
+    res = SimpleNamespace(strict_blocks=strict, ignored_pairs=[(0, 1)])
+    found = _interlock_findings(["screw", "block", "cage"], res, "strict")
+    assert [(f.code, f.parts) for f in found] == [
+        ("strict_interlock", ("screw", "block")),
+        ("interlock", ("block", "cage")),
+    ]
+    assert "--overlap-policy lenient frees them" in found[0].message
+    found = _interlock_findings(["screw", "block", "cage"], res, "lenient")
+    assert "the lenient policy in use frees them" in found[0].message
