@@ -155,6 +155,8 @@ def explanation(model, part: str) -> dict[str, Any]:
             out["carries"].append({"part": names[j], "support": int(sup[j, i])})
     out["tool_obstructed_by"] = sorted({names[t.obstructs] for t in model.tool_access if t.fastener == i})
     out["obstructs_tool_of"] = sorted({names[t.fastener] for t in model.tool_access if t.obstructs == i})
+    vols = model.extra.get("tool_volumes", {}) if isinstance(model.extra, dict) else {}
+    out["tool_volume"] = vols.get(names[i])
     reasons = model.extra.get("stability_reasons", {}) if isinstance(model.extra, dict) else {}
     for r in out["rests_on"]:
         r["why"] = reasons.get(f"{names[i]}|{r['part']}")
@@ -210,6 +212,13 @@ def explain(model_file: str, part: str, as_json: bool) -> None:
         click.echo("rests on nothing (support 0 with every part)")
     if info["carries"]:
         click.echo("carries: " + ", ".join(c["part"] for c in info["carries"]))
+    v = info.get("tool_volume")
+    if v:
+        d = ", ".join(f"{x:+.2f}" for x in v["direction"])
+        click.echo(
+            f"tool volume: from the {v['side'].replace('_', ' ')} along ({d}), radius {v['radius_m'] * 1e3:.1f} mm, "
+            f"length {v['length_m'] * 1e3:.0f} mm ({v['sized_by']} size)"
+        )
     if info["tool_obstructed_by"]:
         click.echo("tool obstructed by: " + ", ".join(info["tool_obstructed_by"]))
     if info["obstructs_tool_of"]:
