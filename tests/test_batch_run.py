@@ -57,12 +57,15 @@ def _complete(folder: Path) -> bool:
 
 def test_samples_and_two_broken_files_one_row_each(samples_dir, tmp_path):
     bad = broken(tmp_path)
-    jobs = collect_jobs([samples_dir, *bad], OPTS)
+    # the two small samples (the larger gearbox would take minutes on shared cores); folder
+    # expansion over samples/ is checked in test_batch_jobs.py
+    small = [samples_dir / "gear9" / "gear9.usda", samples_dir / "motor_drive" / "motor_drive.usda"]
+    jobs = collect_jobs([*small, *bad], OPTS)
     out = tmp_path / "out"
     res = run_batch(jobs, out, workers=2)
     rows = read_summary(out / "summary.csv")
     assert [r["input"] for r in rows] == [j.label for j in jobs]  # input order, one row per input
-    assert len(rows) == len(jobs) >= 4
+    assert len(rows) == len(jobs) == 4
     by = {Path(r["input"]).name: r for r in rows}
     for name in ("gear9.usda", "motor_drive.usda"):
         r = by[name]
