@@ -31,7 +31,7 @@ class Tolerances:
     overlap_min_m3: float = 1e-9
     hole_fill_max_edges: int = 64
     # contact patches, support and stability (extraction-B)
-    contact_opposed_cos: float = 0.9  # two surface samples touch when n_i . n_j <= -this
+    contact_opposed_cos: float = 0.97  # two surface samples touch when n_i . n_j <= -this (14 deg)
     contact_samples: int = 2000  # surface samples per side of a touching pair, about
     contact_cluster_cos: float = 0.996  # contact normals closer than ~5 deg are one normal
     support_cos: float = 0.05  # a contact supports against gravity when n . (-z) > this

@@ -63,11 +63,11 @@ def test_half_millimetre_pin_between_plates_is_found():
     r = run(cfg)
     expected = matrix(names(cfg), [("bottom", "pin"), ("pin", "top")], symmetric=True, dtype=bool)
     assert np.array_equal(r.liaison, expected)
-    # the pin's flat facet (0.5 sin(pi/16) mm wide, 80 mm long) at least, plus the
-    # facets beside it that stay within the tolerance band
+    # the pin's flat facet (0.5 sin(pi/16) mm wide, 80 mm long); the facets beside
+    # it are 22.5 degrees off, beyond the 14 degrees that count as facing
     facet = 0.5 * np.sin(np.pi / 16) * 80
     for k in ((0, 1), (1, 2)):
-        assert facet * MM**2 * 0.99 <= r.patches[k].area_m2 <= 3 * facet * MM**2
+        assert r.patches[k].area_m2 == pytest.approx(facet * MM**2, rel=0.01)
         assert np.allclose(r.patches[k].cluster_normals[0], [0, 0, 1], atol=1e-9)
 
 
