@@ -82,6 +82,7 @@ def _pairs(text: str | None, what: str, number: bool) -> dict[str, Any]:
     is_flag=True,
     help="Also compute the exact Pareto front (direction vs tool changes).",
 )
+@click.option("--explain", is_flag=True, help="Print why each step costs what it costs.")
 @click.option(
     "-o", "--output", type=click.Path(dir_okay=False), default=None, help="Plan JSON to write."
 )
@@ -104,6 +105,7 @@ def plan(
     reorientation_s: float,
     count: bool,
     pareto: bool,
+    explain: bool,
     output: str | None,
     as_json: bool,
 ) -> None:
@@ -191,6 +193,12 @@ def plan(
         f"direction changes {t.get('direction_changes', 0):g}, tool changes {t.get('tool_changes', 0):g}, "
         f"time {t.get('time_s', 0):g} s, cost {t.get('cost', 0):g}, fitness {t.get('fitness', float('inf')):g}"
     )
+    if explain:
+        for line in result.evaluation.explain()[:-1]:
+            click.echo(line)
+        for k, st in enumerate(pl.steps, 1):
+            for w in st.why:
+                click.echo(f"{k:>3}. {st.part}: {w}")
     click.echo(f"{pl.planner}: {pl.message} ({result.elapsed_s:.3f} s)")
     if "feasible_sequences" in pl.extra:
         click.echo(f"feasible sequences: {pl.extra['feasible_sequences']}")

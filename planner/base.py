@@ -89,7 +89,15 @@ class Result:
                 why.append("direction change")
             if s.terms["tool_changes"]:
                 why.append(f"tool change to {s.tool}")
-            present = [r.name for r in problem.aux_present(_mask(ev.sequence, len(steps) + 1))]
+            before = _mask(ev.sequence, len(steps))
+            others = [
+                problem.direction_names[a]
+                for a in problem.feasible_directions(before, s.part)
+                if a != s.direction
+            ]
+            if s.feasible and others:
+                why.append("could also go along " + " ".join(others))
+            present = [r.name for r in problem.aux_present(before | 1 << s.part)]
             if present:
                 why.append("auxiliary resources in place: " + ", ".join(present))
             steps.append(

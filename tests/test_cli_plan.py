@@ -106,3 +106,15 @@ def test_planners_lists_the_registry(capsys):
     assert code == 0 and "exact" in out and "max_states=2000000" in out
     code, out, _ = _run(capsys, "planners", "--json")
     assert json.loads(out)["exact"]["defaults"]["dive_nodes"] == 20000
+
+
+def test_plan_explain_lists_each_step(capsys, samples_dir):
+    code, out, _ = _run(
+        capsys, "plan", str(samples_dir / "motor_drive" / "model.json"), "--explain"
+    )
+    assert code == 0
+    assert (
+        " 12. cover_screw_1 along -y with phillips_screw_driver: cost 1 (direction change, tool change)"
+        in out
+    )
+    assert "cover_screw_1: tool change to phillips_screw_driver" in out
