@@ -240,6 +240,7 @@ def raycast_blocking(
     shell_h = max(erosion, 0.5 * contact_m)
     margin = 0.01 * scale + 10 * contact_m
     offsets = _BUNDLE * erosion
+    ctx = _Context(scenes, offsets, eps_t, shell_h, contact_m, min_len)
     n_pairs = n_rays = 0
     for k, d in enumerate(np.asarray(vectors, dtype=np.float64)):
         u, v = frame(d)
@@ -278,49 +279,55 @@ def raycast_blocking(
             bounds.append(len(pi))
         for b0, b1 in zip(bounds[:-1], bounds[1:], strict=True):
             n_rays += _judge_chunk(
+                ctx,
                 k,
                 d,
-                u,
-                v,
                 pi[b0:b1],
                 pj[b0:b1],
                 all_samples[b0:b1],
                 all_grid[b0:b1],
                 all_cells[b0:b1],
                 t0_all[b0:b1],
-                scenes,
                 ahead,
                 overlap_m3,
-                offsets,
-                eps_t,
-                shell_h,
-                contact_m,
-                min_len,
             )
     return MethodOutput(ahead, overlap_m3, [], {"pairs": n_pairs, "rays": n_rays})
 
 
+@dataclass
+class _Context:
+    """What every batch of one ``raycast_blocking`` call shares."""
+
+    scenes: list[_Scene]
+    offsets: np.ndarray  # (5, 2) bundle offsets in the (u, v) plane
+    eps_t: float  # hits of one part closer than this along a ray are one
+    shell_h: float  # half thickness of a shell part's surface
+    contact_m: float
+    min_len: float  # material shorter than this along a ray is not material
+
+
 def _judge_chunk(
-    k,
-    d,
-    u,
-    v,
-    pi,
-    pj,
-    samples_list,
-    grid_counts,
-    cells,
-    t0,
-    scenes,
-    ahead,
-    overlap_m3,
-    offsets,
-    eps_t,
-    shell_h,
-    contact_m,
-    min_len,
+    ctx: _Context,
+    k: int,
+    d: np.ndarray,
+    pi: np.ndarray,
+    pj: np.ndarray,
+    samples_list: list[np.ndarray],
+    grid_counts: list[int],
+    cells: np.ndarray,
+    t0: np.ndarray,
+    ahead: np.ndarray,
+    overlap_m3: dict[tuple[int, int], float],
 ) -> int:
-    """Judge one batch of pairs along direction k; fills ``ahead`` and ``overlap_m3``; returns rays cast."""
+    """Judge one batch of pairs along direction k; fills ``ahead`` and ``overlap_m3``; returns rays cast.
+
+    pi, pj : (P,) int, the pairs (pi < pj); samples_list[p] : (m_p, 2) float in the
+    (u, v) plane of ``d``, the first grid_counts[p] on the pair's grid (cell area cells[p]);
+    t0 : (P,) float, where each pair's rays start along ``d``
+    """
+    u, v = frame(d)
+    scenes, offsets, eps_t, shell_h = ctx.scenes, ctx.offsets, ctx.eps_t, ctx.shell_h
+    contact_m, min_len = ctx.contact_m, ctx.min_len
     n_rays = 0
     pts = np.vstack(samples_list)
     own = np.concatenate([np.full(len(x), p) for p, x in enumerate(samples_list)])
