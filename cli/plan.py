@@ -198,7 +198,8 @@ def plan(
             click.echo(line)
         for k, st in enumerate(pl.steps, 1):
             for w in st.why:
-                click.echo(f"{k:>3}. {st.part}: {w}")
+                if not w.startswith(("direction change", "tool change")):  # shown above
+                    click.echo(f"{k:>3}. {st.part}: {w}")
     click.echo(f"{pl.planner}: {pl.message} ({result.elapsed_s:.3f} s)")
     if "feasible_sequences" in pl.extra:
         click.echo(f"feasible sequences: {pl.extra['feasible_sequences']}")

@@ -109,12 +109,10 @@ def test_planners_lists_the_registry(capsys):
 
 
 def test_plan_explain_lists_each_step(capsys, samples_dir):
-    code, out, _ = _run(
-        capsys, "plan", str(samples_dir / "motor_drive" / "model.json"), "--explain"
-    )
+    model = str(samples_dir / "motor_drive" / "model.json")
+    code, out, _ = _run(capsys, "plan", model, "--explain")
     assert code == 0
-    assert (
-        " 12. cover_screw_1 along -y with phillips_screw_driver: cost 1 (direction change, tool change)"
-        in out
-    )
-    assert "cover_screw_1: tool change to phillips_screw_driver" in out
+    # default weights are 1 per change: the cover screw pays a direction and a tool change
+    step = " 12. cover_screw_1 along -y with phillips_screw_driver: cost 2"
+    assert step + " (direction change, tool change)" in out
+    assert "direction changes 4, tool changes 8" in out
