@@ -1,7 +1,7 @@
 """Extraction and exact planning on the seed samples built as geometry (not a test: prints a table).
 
 Samples: ``samples/gear9`` (seed 001), ``samples/motor_drive`` (seed 000) and
-``samples/bearing`` (seed 002), each read from its USD file with its sidecar.
+``samples/bearing`` (seed 002) and ``samples/gearbox`` (seed 003), each read from its USD file with its sidecar.
 Per sample: load, every extraction stage, tool selection and the exact planner
 under the paper's objective, medians of ``--repeat`` runs (wall clock; the
 machine is shared, so ``cpu s`` is printed too). The baseline, measured in the
@@ -31,6 +31,7 @@ SAMPLES = {
     "gear9": ("gear9.usda", "weighted", {}),
     "motor_drive": ("motor_drive.usda", "seed000", {}),
     "bearing": ("bearing.usda", "seed002", {"base": ""}),
+    "gearbox": ("gearbox.usda", "weighted", {}),  # seed 003, 73 parts (the sidecar's task times are not read)
 }
 STAGES = ("prepare", "contacts", "overlaps", "blocking", "support", "tools")
 

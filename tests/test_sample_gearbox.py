@@ -349,9 +349,10 @@ def test_planned_sequence_is_feasible_and_keeps_the_relations(model, prec, plan)
     pos = {k: i for i, k in enumerate(seq)}
     for y, x in np.argwhere(prec):
         assert pos[y] < pos[x], (model.names[y], model.names[x])
-    # time = Table 2's 35 elements (264 s) + 2 s per direction change; the fewest
-    # changes is 2 (the breather along -y and the gauge along +y, next to each
-    # other at one end of the sequence)
-    total = sum(TABLE2_TIME.values())
-    assert plan.evaluation.totals["time_s"] >= total + 2 * 2.0 - 1e-9
-    assert plan.evaluation.totals["direction_changes"] >= 2
+    # time = Table 2's 35 elements (275 s) + 2 s per direction change; the fewest
+    # changes is 2 (everything inside goes in along -z; the breather along -y and
+    # the gauge along +y cannot both sit next to the -z run without two changes),
+    # and the exact planner proves it
+    assert plan.optimal is True
+    assert plan.evaluation.totals["direction_changes"] == 2
+    assert plan.evaluation.totals["time_s"] == pytest.approx(sum(TABLE2_TIME.values()) + 2 * 2.0)
