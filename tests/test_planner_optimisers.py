@@ -148,10 +148,14 @@ def _gear9_model() -> Model:
     path = SAMPLES / "gear9" / "model.json"
     if path.exists():
         return Model.load(path)
-    from asmplan.extraction import extract
-    from asmplan.geometry import load_assembly
+    try:  # the DFA tests' once-per-run extraction, so the suite extracts gear9 once
+        from dfa_gear9 import gear9_model
+    except ImportError:
+        from asmplan.extraction import extract
+        from asmplan.geometry import load_assembly
 
-    return extract(load_assembly(SAMPLES / "gear9" / "gear9.usda"))
+        return extract(load_assembly(SAMPLES / "gear9" / "gear9.usda"))
+    return gear9_model()
 
 
 def test_sa_collect_on_the_gear9_sample_against_the_exact_count_and_the_papers_352() -> None:
