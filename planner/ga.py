@@ -115,9 +115,11 @@ class GeneticAlgorithm(IterativePlanner):
                 if rng.random() < p["mutation"]:
                     child = swap_mutation(child, rng)
                 children.append(self.candidate(run, child))
+        run.offer(children)  # the best child counts even when it does not survive
         if p["elitist"]:
             merged = sorted(pop + children, key=lambda s: s.cost)  # stable: parents win ties
             self.population = merged[:size]
         else:
             self.population = children
-        return children
+        # Fig. 7 plots the population's average: the mean is over the new generation
+        return list(self.population)

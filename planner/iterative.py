@@ -22,6 +22,7 @@ order-preserving repair), or by weights (an ant's choice, seed 003).
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -495,8 +496,18 @@ class IterativePlanner(Planner):
             history_mean=run.history_mean,
             params=dict(run.params),
             initial_best_cost=None if init is None else init.cost,
-            extra={"evaluations": run.score.evaluations, "fast_cost": run.score.fast is not None},
+            extra=self._extra(run),
         )
+
+    @staticmethod
+    def _extra(run: Run) -> dict[str, Any]:
+        """Counters, and the history in the paper's own fitness form (seed 000 Fig. 7's FF)."""
+        out: dict[str, Any] = {"evaluations": run.score.evaluations, "fast_cost": run.score.fast is not None}
+        fb, fm = run.history_best_fitness, run.history_mean_fitness
+        if all(math.isfinite(x) for x in fb + fm):  # FF is infinite where eq. 1's denominator is <= 0
+            out["history_best_fitness"] = list(fb)
+            out["history_mean_fitness"] = list(fm)
+        return out
 
 
 def roulette(weights: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:

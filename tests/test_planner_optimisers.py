@@ -106,6 +106,10 @@ def test_ga_convergence_graph_fig7(motor: Problem) -> None:
     assert all(b2 <= b1 for b1, b2 in zip(r.history_best, r.history_best[1:], strict=False))
     assert r.history_mean[-1] < r.history_mean[0]  # the population improves
     assert r.history_mean[-1] - r.history_best[-1] < r.history_mean[0] - r.history_best[0]
+    # the same graph in eq. 1's own units (FF, higher is better), as Fig. 7 plots it
+    ff_best = r.extra["history_best_fitness"]
+    assert ff_best == pytest.approx([1 / c for c in r.history_best])
+    assert r.extra["history_mean_fitness"][-1] > r.extra["history_mean_fitness"][0]
     # the paper's GA answer (cost 4.5, FF 0.2222) is beaten: the optimum is 4.0 (FF 0.25)
     assert r.evaluation.cost == pytest.approx(4.0) and r.evaluation.fitness == pytest.approx(0.25)
 
