@@ -94,15 +94,33 @@ def _dive(
     node_limit: int,
     bound: float = math.inf,
     deadline: float | None = None,
+    lazy: bool | None = None,
 ):
-    """Depth-first completion from ``start``, cheapest bound first: (cost, path) or None."""
+    """Depth-first completion from ``start``: (cost, path) or None.
+
+    Children are tried cheapest bound first; on large problems (``lazy``, by
+    default above 60 parts) cheapest step first, with the bound computed only
+    for the child entered, so one dive costs O(n) bounds instead of O(n^2).
+    Placed sets proven to have no completion are remembered (feasibility
+    depends on the set alone) so backtracking never re-enters them.
+    """
     full = problem.full
+    if lazy is None:
+        lazy = problem.n > 60
+    dead: set[int] = set()
+    prune_dead = not math.isfinite(bound)
 
     def ordered(state, g):
         placed, lp, d, t = state
         ch = []
         for c, i, a, tt, ts in _children(problem, cp, placed, lp, d, t):
-            f = g + c + cp.h(placed | 1 << i, i, a, ts, placed)
+            child = placed | 1 << i
+            if child in dead:
+                continue
+            if lazy:
+                ch.append((c, c, i, a, tt, ts))
+                continue
+            f = g + c + cp.h(child, i, a, ts, placed)
             if f < bound - EPS:
                 ch.append((f, c, i, a, tt, ts))
         ch.sort(key=lambda x: (x[0], x[2], x[3]))
@@ -118,6 +136,8 @@ def _dive(
         nxt = next(it, None)
         if nxt is None:
             stack.pop()
+            if prune_dead:
+                dead.add(state[0])
             if path:
                 path.pop()
             continue
@@ -128,6 +148,12 @@ def _dive(
             return None
         _, c, i, a, tt, ts = nxt
         child = (state[0] | 1 << i, i if cp.uses_setup else -1, a, ts)
+        if lazy:
+            f = g + c + cp.h(child[0], child[1], a, ts, state[0])
+            if not f < bound - EPS:
+                if not math.isfinite(f) and prune_dead:
+                    dead.add(child[0])
+                continue
         path.append((i, a, tt))
         stack.append((child, g + c, ordered(child, g + c)))
     return None

@@ -327,3 +327,35 @@ def test_counts_are_big_integers():
     assert count_feasible(small) == math.factorial(13)
     # with a choice of six directions per step: beyond 64-bit integers
     assert count_feasible(small, with_directions=True) == math.factorial(13) * 6**14 > 2**63
+
+
+def _grid(cx: int, cy: int, cz: int) -> Problem:
+    """Cubes in a block: each blocks its neighbours along its row, column and stack."""
+    cells = [(x, y, z) for z in range(cz) for y in range(cy) for x in range(cx)]
+    n = len(cells)
+    b = np.zeros((6, n, n), dtype=bool)
+    for i, (x, y, z) in enumerate(cells):
+        for j, (u, v, w) in enumerate(cells):
+            if i != j and (y, z) == (v, w):
+                b[0 if u > x else 1, i, j] = True
+            if i != j and (x, z) == (u, w):
+                b[2 if v > y else 3, i, j] = True
+            if i != j and (x, y) == (u, v):
+                b[4 if w > z else 5, i, j] = True
+    tools = {
+        f"c{i}": [ToolChoice("g" if (x + y + z) % 2 else "h", "tool")]
+        for i, (x, y, z) in enumerate(cells)
+    }
+    return Problem.from_model(
+        Model(parts=[PartInfo(f"c{i}") for i in range(n)], blocks=b, tools=tools)
+    )
+
+
+def test_large_geometric_problem_under_budget_still_answers():
+    # 64 parts, every direction open: far beyond proof, but a feasible answer with a bound
+    p = _grid(4, 4, 4)
+    r = solve(p, Objective(), "exact", Budget(max_states=300))
+    assert p.is_feasible(r.sequence) and r.optimal is False
+    assert 0 < r.lower_bound <= r.evaluation.cost
+    # the centre cubes must go in before they are enclosed: every step had an open direction
+    assert all(s.feasible for s in r.evaluation.steps)
