@@ -40,6 +40,8 @@ _PHASE = 0.5 + 0.0618034
 _CONFIRM_CHUNK = 16
 # samples judged per batch of pairs (bounds memory; one open3d call per part and batch)
 _RAYS_PER_BATCH = 200_000
+# grid samples of the first, coarse look at pairs lying apart along d
+_COARSE_SAMPLES = 32
 
 
 @dataclass
@@ -258,39 +260,35 @@ def raycast_blocking(
         n_pairs += len(pi)
         if len(pi) == 0:
             continue
-        all_samples, all_grid, all_cells = [], [], np.zeros(len(pi))
-        for p, (i, j) in enumerate(zip(pi, pj, strict=True)):
-            s2, n_grid, all_cells[p] = _pair_samples(
-                ov_lo[i, j], ov_hi[i, j], cen, nonpar, i, j, erosion, tol
-            )
-            all_samples.append(s2)
-            all_grid.append(n_grid)
         t0_all = np.minimum(plo[pi, 2], plo[pj, 2]) - margin
-        # pairs in chunks of about _RAYS_PER_BATCH samples: bounded memory, few calls
-        counts = np.array([len(x) for x in all_samples])
-        bounds = [0]
-        acc = 0
-        for p, c in enumerate(counts):
-            acc += int(c)
-            if acc >= _RAYS_PER_BATCH:
-                bounds.append(p + 1)
-                acc = 0
-        if bounds[-1] != len(pi):
-            bounds.append(len(pi))
-        for b0, b1 in zip(bounds[:-1], bounds[1:], strict=True):
-            n_rays += _judge_chunk(
-                ctx,
-                k,
-                d,
-                pi[b0:b1],
-                pj[b0:b1],
-                all_samples[b0:b1],
-                all_grid[b0:b1],
-                all_cells[b0:b1],
-                t0_all[b0:b1],
-                ahead,
-                overlap_m3,
+        # Pairs apart along d (one wholly ahead of the other) can block one way only
+        # and cannot overlap: a coarse grid usually confirms that at once, and only
+        # the pairs it leaves unconfirmed get the full sampling.
+        ahead_j = plo[pj, 2] >= phi[pi, 2] - contact_m  # j wholly ahead of i
+        ahead_i = plo[pi, 2] >= phi[pj, 2] - contact_m
+        apart = np.nonzero(ahead_j | ahead_i)[0]
+        if len(apart):
+            coarse = []
+            for p in apart:
+                g, cell = _grid(ov_lo[pi[p], pj[p]], ov_hi[pi[p], pj[p]], _COARSE_SAMPLES)
+                coarse.append((g, len(g), cell))
+            n_rays += _judge_batches(
+                ctx, k, d, pi[apart], pj[apart], coarse, t0_all[apart], ahead, {}
             )
+        settled = np.zeros(len(pi), dtype=bool)
+        settled[apart] = np.where(
+            ahead_j[apart], ahead[k, pi[apart], pj[apart]], ahead[k, pj[apart], pi[apart]]
+        )
+        rest = np.nonzero(~settled)[0]
+        full = [
+            _pair_samples(
+                ov_lo[pi[p], pj[p]], ov_hi[pi[p], pj[p]], cen, nonpar, pi[p], pj[p], erosion, tol
+            )
+            for p in rest
+        ]
+        n_rays += _judge_batches(
+            ctx, k, d, pi[rest], pj[rest], full, t0_all[rest], ahead, overlap_m3
+        )
     return MethodOutput(ahead, overlap_m3, [], {"pairs": n_pairs, "rays": n_rays})
 
 
@@ -304,6 +302,49 @@ class _Context:
     shell_h: float  # half thickness of a shell part's surface
     contact_m: float
     min_len: float  # material shorter than this along a ray is not material
+
+
+def _judge_batches(
+    ctx: _Context,
+    k: int,
+    d: np.ndarray,
+    pi: np.ndarray,
+    pj: np.ndarray,
+    samples: list[tuple[np.ndarray, int, float]],
+    t0: np.ndarray,
+    ahead: np.ndarray,
+    overlap_m3: dict[tuple[int, int], float],
+) -> int:
+    """Judge pairs in batches of about ``_RAYS_PER_BATCH`` samples (bounded memory, few calls)."""
+    if len(pi) == 0:
+        return 0
+    counts = np.array([len(x[0]) for x in samples])
+    bounds = [0]
+    acc = 0
+    for p, c in enumerate(counts):
+        acc += int(c)
+        if acc >= _RAYS_PER_BATCH:
+            bounds.append(p + 1)
+            acc = 0
+    if bounds[-1] != len(pi):
+        bounds.append(len(pi))
+    n_rays = 0
+    for b0, b1 in zip(bounds[:-1], bounds[1:], strict=True):
+        chunk = samples[b0:b1]
+        n_rays += _judge_chunk(
+            ctx,
+            k,
+            d,
+            pi[b0:b1],
+            pj[b0:b1],
+            [x[0] for x in chunk],
+            [x[1] for x in chunk],
+            np.array([x[2] for x in chunk]),
+            t0[b0:b1],
+            ahead,
+            overlap_m3,
+        )
+    return n_rays
 
 
 def _judge_chunk(
