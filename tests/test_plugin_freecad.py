@@ -168,3 +168,11 @@ def test_step_through_frame_and_recording_command(report):
     viewer, recording = report["recording_command"]
     assert Path(recording).is_file() and Path(recording) == Path(report["group"]["Recording"])
     assert Path(viewer).name == "rerun"
+
+
+def test_step_through_moves_a_part_in_a_rotated_container_along_the_global_axis(report):
+    seq, dirs = report["group"]["Sequence"], report["group"]["Directions"]
+    k = report["gear_frame"]["step"]
+    assert seq[k] == "gear_3"
+    axis = {"+y": [0, 1, 0], "-y": [0, -1, 0]}[dirs[k]]
+    assert report["gear_frame"]["offset"] == pytest.approx([-10.0 * a for a in axis], abs=1e-6)

@@ -101,6 +101,12 @@ def build_gear_doc():
     return doc, time.monotonic() - t0
 
 
+def gears_offset(obj, placement, home):
+    """How far `obj` moves in the global frame when its Placement goes from `home` to `placement`."""
+    parent = obj.getParentGeoFeatureGroup().getGlobalPlacement()
+    return parent.multiply(placement).Base - parent.multiply(home).Base
+
+
 def expect_failure(doc, **kw):
     import asmplan_freecad
 
@@ -178,8 +184,18 @@ def main():
     # The step-through's frame at step 4, t = 0: step-4 part 50 mm back along its direction.
     home = {n: doc.getObject(n).Placement.copy() for n in g.Owners}
     fr = frame(doc, g, 3, 0.0, 50.0, home)
-    report["frame"] = {doc.getObject(n).Label: [[round(x, 6) for x in (pl.Base - home[n].Base)], vis]
-                       for n, (pl, vis) in fr.items()}
+    report["frame"] = {}
+    for n, (pl, vis) in fr.items():  # offsets in the global frame (gears sit in a rotated App::Part)
+        obj = doc.getObject(n)
+        parent = obj.getParentGeoFeatureGroup()
+        delta = pl.Base - home[n].Base
+        if parent is not None:
+            delta = parent.getGlobalPlacement().Rotation.multVec(delta)
+        report["frame"][obj.Label] = [[round(x, 6) for x in delta], vis]
+    gear = doc.getObject("P_gear_3")  # the rotated container's child: step it in, check the global move
+    k = list(g.Owners).index(gear.Name)
+    report["gear_frame"] = {"step": k, "offset": [round(x, 6) for x in
+                            gears_offset(gear, frame(doc, g, k, 0.5, 20.0, home)[gear.Name][0], home[gear.Name])]}
     report["recording_command"] = asmplan_freecad.recording_command(g)
     return report
 

@@ -31,10 +31,18 @@ def frame(doc: Any, group: Any, step: int, t: float, distance: float, home: dict
             continue
         placement = FreeCAD.Placement(home[obj.Name])
         if k == step:
-            axis = FreeCAD.Vector(*AXIS.get(direction, (0, 0, 0)))
+            axis = to_local(obj, FreeCAD.Vector(*AXIS.get(direction, (0, 0, 0))))
             placement.Base = placement.Base - axis * (distance * (1.0 - t))
         out[obj.Name] = (placement, k <= step)
     return out
+
+
+def to_local(obj: Any, vector: Any) -> Any:
+    """A global direction in the frame `obj.Placement` lives in (its container's, if any)."""
+    parent = obj.getParentGeoFeatureGroup() if hasattr(obj, "getParentGeoFeatureGroup") else None
+    if parent is None:
+        return vector
+    return parent.getGlobalPlacement().Rotation.inverted().multVec(vector)
 
 
 def apply(doc: Any, placements: dict[str, tuple[Any, bool]]) -> None:
