@@ -129,8 +129,9 @@ def test_same_results_with_one_two_workers_and_dask(small_inputs, tmp_path):
             assert _complete(res.outdir / r["job_id"]) == (r["status"] == "done")
 
 
-def test_kill_midway_then_rerun_runs_only_the_missing_jobs(tmp_path):
-    inputs = [boxes(tmp_path / f"b{k}.usda", lift=0.1 * k) for k in range(2)]
+def test_kill_midway_then_rerun_runs_only_the_missing_jobs(tmp_path, samples_dir):
+    # a quick job, then a longer one (so the kill surely lands while it runs)
+    inputs = [boxes(tmp_path / "b0.usda"), samples_dir / "motor_drive" / "motor_drive.usda"]
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "asmplan.cli.main", "batch", *map(str, inputs), "-o", str(out),
            "--workers", "1", "--planner", "exact", "--budget-s", "2", "--no-compare", "--no-html"]
@@ -138,15 +139,15 @@ def test_kill_midway_then_rerun_runs_only_the_missing_jobs(tmp_path):
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
-            if any(p.is_dir() and _complete(p) for p in out.glob("b*-usda-*")):
+            if any(p.is_dir() and _complete(p) for p in out.glob("*-usda-*")):
                 break
             time.sleep(0.1)
         assert proc.poll() is None, "the batch finished before it could be killed"
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the CLI and its pool workers, mid-job
         proc.wait()
-    finished = {p.name: p.stat().st_mtime_ns for p in out.glob("b*-usda-*") if _complete(p)}
-    assert len(finished) == 1
+    finished = {p.name: p.stat().st_mtime_ns for p in out.glob("*-usda-*") if _complete(p)}
+    assert len(finished) == 1 and next(iter(finished)).startswith("b0-usda-")
     assert not (out / "summary.csv").exists()
     jobs = collect_jobs(inputs, OPTS)  # the CLI's options, defaults filled in: the same job ids
     res = run_batch(jobs, out, workers=1)
