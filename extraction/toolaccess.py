@@ -237,8 +237,11 @@ def tool_volume(k: int, mesh, contacts: ContactResult, defaults: ToolDefaults, s
     return ToolVolume(k, start, direction, radius, float(max(reach, 0.0) + tool_len), side, sized)
 
 
-def obstructions(vol: ToolVolume, meshes: Sequence, objects: dict, skip: set[int]) -> list[int]:
-    """Parts (not in ``skip``) whose surface enters the tool cylinder."""
+def obstructions(vol: ToolVolume, meshes: Sequence, objects: dict, skip: set[int], bounds: np.ndarray | None = None) -> list[int]:
+    """Parts (not in ``skip``) whose surface enters the tool cylinder.
+
+    bounds : (n, 2, 3) float part bounds, if already at hand
+    """
     import fcl
 
     d = vol.direction
@@ -247,13 +250,14 @@ def obstructions(vol: ToolVolume, meshes: Sequence, objects: dict, skip: set[int
     pad = vol.radius_m * np.sqrt(np.clip(1 - d**2, 0, 1))
     lo, hi = np.minimum(a, b) - pad, np.maximum(a, b) + pad
     cyl = fcl.CollisionObject(fcl.Cylinder(vol.radius_m, vol.length_m), fcl.Transform(_rotation_to(d), (a + b) / 2))
+    if bounds is None:
+        bounds = np.array([m.bounds for m in meshes], dtype=float).reshape(-1, 2, 3)
+    near = np.flatnonzero(np.all(bounds[:, 1] >= lo, axis=1) & np.all(bounds[:, 0] <= hi, axis=1))
     hits = []
-    for k, m in enumerate(meshes):
+    for k in (int(x) for x in near):
         if k in skip:
             continue
-        blo, bhi = m.bounds
-        if np.any(bhi < lo) or np.any(blo > hi):
-            continue
+        m = meshes[k]
         if k not in objects:
             objects[k] = fcl_object(m)
         if fcl.collide(cyl, objects[k], fcl.CollisionRequest(), fcl.CollisionResult()):
@@ -308,6 +312,7 @@ def compute_tool_access(
                 )
     out: list[ToolObstruction] = []
     volumes: dict[int, ToolVolume] = {}
+    bounds = np.array([m.bounds for m in meshes], dtype=float).reshape(n, 2, 3)
     for i in range(n):
         if kinds[i] != "fastener":
             continue
@@ -320,7 +325,7 @@ def compute_tool_access(
             continue
         vol = tool_volume(i, meshes[i], contacts, defaults, None if tool_sizes is None else tool_sizes.get(names[i]))
         volumes[i] = vol
-        hits = obstructions(vol, meshes, objects, {i})
+        hits = obstructions(vol, meshes, objects, {i}, bounds)
         for k in hits:
             if k in joined:
                 if kinds[k] != "fastener" and not _threaded_on(contacts, i, k, vol.direction):
