@@ -80,7 +80,8 @@ def report(tmp_path_factory, sample):
     env = {**os.environ, "HOME": str(home), "ASMPLAN_EXE": str(ASMPLAN), "ASMPLAN_FC_PARTS": str(parts),
            "ASMPLAN_FC_SIDECAR": str(SAMPLE / "assembly.toml"), "ASMPLAN_FC_WORK": str(tmp / "work"),
            "ASMPLAN_FC_REPORT": str(out)}
-    env.pop("XDG_DATA_HOME", None)
+    for var in ("XDG_DATA_HOME", "XDG_CONFIG_HOME"):  # FreeCAD would look there before HOME
+        env.pop(var, None)
     proc = subprocess.run([exe, str(SCRIPT)], capture_output=True, text=True, env=env, timeout=900,
                           errors="replace")
     assert out.is_file(), f"freecadcmd wrote no report (exit {proc.returncode}): {proc.stdout[-1500:]}{proc.stderr[-1500:]}"

@@ -127,7 +127,7 @@ def main():
     from asmplan_freecad.runner import RunOptions
 
     report = {"plugin_file": asmplan_freecad.__file__, "gui": FreeCAD.GuiUp}
-    opts = RunOptions(planner="exact", budget_s=2, compare=False)
+    opts = RunOptions(planner="exact", budget_s=2, compare=False, html=False)
 
     empty = FreeCAD.newDocument("empty")
     w = empty.addObject("Part::Feature", "Wire")

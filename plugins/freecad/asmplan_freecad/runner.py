@@ -31,6 +31,7 @@ class RunOptions:
     seed: int = 0
     objective: str = "weighted"
     compare: bool = True
+    html: bool = True  # report.html beside report.md
     extra_args: tuple[str, ...] = ()
 
     def args(self) -> list[str]:
@@ -38,6 +39,8 @@ class RunOptions:
                "--objective", self.objective]
         if not self.compare:
             out.append("--no-compare")
+        if not self.html:
+            out.append("--no-html")
         return out + list(self.extra_args)
 
 
@@ -99,7 +102,7 @@ def run_asmplan(step: Path, outdir: Path, options: RunOptions | None = None, exe
     import time
 
     options = options or RunOptions()
-    argv = [find_executable(exe), "run", str(step), "-o", str(outdir), "--json", "--no-html", *options.args()]
+    argv = [find_executable(exe), "run", str(step), "-o", str(outdir), "--json", *options.args()]
     start = time.monotonic()
     try:
         proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
