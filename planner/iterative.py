@@ -143,6 +143,40 @@ class Frontier:
                 rest ^= low
         self.dependents = dep
         self.has_aux = bool(problem.aux)
+        # what can only get worse as parts are added: blocking by placed parts
+        # (geometry, grasp) per allowed direction, and tool obstruction
+        D = len(problem.block_mask)
+        self.lasting = [
+            [
+                problem.block_mask[a][i] | (problem.grasp_block[a][i] if problem.grasp_block is not None else 0)
+                for a in problem.allowed[i]
+            ]
+            for i in range(n)
+        ] if D else [[] for _ in range(n)]
+        self.tool_lasting = problem.tool_block_mask
+
+    def dooms(self, placed: int, part: int) -> bool:
+        """Whether adding ``part`` leaves some other part that can never go in.
+
+        A part is lost for good once placed parts block it along every
+        direction it may take (or sit in its tool's way): parts never leave,
+        so no later step can free it. Checking only the parts that ``part``
+        can block keeps this cheap; it lets the depth-first construction turn
+        back at once instead of exhausting a hopeless subtree.
+        """
+        new_placed = placed | (1 << part)
+        rest = self.dependents[part] & ~new_placed
+        tb = self.tool_lasting
+        while rest:
+            low = rest & -rest
+            i = low.bit_length() - 1
+            rest ^= low
+            if tb is not None and tb[i] & new_placed:
+                return True
+            masks = self.lasting[i]
+            if masks and all(m & new_placed for m in masks):
+                return True
+        return False
 
     def start(self) -> dict[int, list[int]]:
         return dict(self.problem.feasible_moves(0))
@@ -190,9 +224,14 @@ def construct(
     while stack:
         nxt = None
         for p in stack[-1][0]:
-            if (placed | (1 << p)) not in dead:
-                nxt = p
-                break
+            child = placed | (1 << p)
+            if child in dead:
+                continue
+            if frontier.dooms(placed, p):
+                dead.add(child)
+                continue
+            nxt = p
+            break
         if nxt is None:
             dead.add(placed)
             stack.pop()
