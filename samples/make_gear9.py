@@ -51,6 +51,10 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sample_solids import toml_value  # noqa: E402
+from sample_solids import write as write_sample  # noqa: E402
+
 SEGMENTS = 64  # sides of every circle: moderate tessellation, small files
 MM = 0.001  # metres per design unit
 
@@ -322,20 +326,6 @@ def assembly(designs: list[Design] | None = None):
                     metadata={"units": "m", "up": "+z", "generator": "samples/make_gear9.py"})
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"no TOML form for {type(v).__name__}")
-
-
 def sidecar_text(asm) -> str:
     lines = [
         "# Sidecar for the seed 001 gear assembly, written by samples/make_gear9.py (do not edit).",
@@ -350,28 +340,19 @@ def sidecar_text(asm) -> str:
     ]
     for p in asm.parts:
         lines.append(f"[parts.{p.name}]")
-        lines.append(f"kind = {_toml_value(p.kind)}")
-        lines.append(f"material = {_toml_value(p.material)}")
-        lines.append(f"mass_kg = {_toml_value(p.mass_kg)}")
+        lines.append(f"kind = {toml_value(p.kind)}")
+        lines.append(f"material = {toml_value(p.material)}")
+        lines.append(f"mass_kg = {toml_value(p.mass_kg)}")
         for k, v in p.attributes.items():
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{k} = {toml_value(v)}")
         lines.append("")
     return "\n".join(lines)
 
 
 def write(out_dir: Path) -> list[Path]:
     """Write gear9.usda, gear9.glb and assembly.toml into ``out_dir``; return the paths."""
-    from asmplan.fileio import atomic_path
-    from asmplan.geometry import write_glb, write_usd
-
-    out_dir.mkdir(parents=True, exist_ok=True)
     asm = assembly()
-    paths = [out_dir / "gear9.usda", out_dir / "gear9.glb", out_dir / "assembly.toml"]
-    write_usd(asm, paths[0])
-    write_glb(asm, paths[1])
-    with atomic_path(paths[2]) as tmp:
-        Path(tmp).write_text(sidecar_text(asm), encoding="utf-8")
-    return paths
+    return write_sample(asm, out_dir, "gear9", sidecar_text(asm))
 
 
 def main(argv: list[str] | None = None) -> int:

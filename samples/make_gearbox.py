@@ -50,6 +50,10 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sample_solids import toml_value  # noqa: E402
+from sample_solids import write as write_sample  # noqa: E402
+
 MM = 0.001  # metres per design unit
 PIN_ANGLES = (90.0, 210.0, 330.0)  # degrees: planet pins of both stages
 PIN_R = 74.5  # planet pin circle radius (sun tip 30 + gap 1 + planet tip 43.5)
@@ -493,20 +497,6 @@ def assembly(designs: list[Design] | None = None):
                     metadata={"units": "m", "up": "+z", "generator": "samples/make_gearbox.py"})
 
 
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"no TOML form for {type(v).__name__}")
-
-
 def sidecar_text(asm) -> str:
     lines = [
         "# Sidecar for seed 003's planetary gearbox, written by samples/make_gearbox.py (do not edit).",
@@ -537,17 +527,8 @@ def sidecar_text(asm) -> str:
 
 def write(out_dir: Path) -> list[Path]:
     """Write gearbox.usda, gearbox.glb and assembly.toml into ``out_dir``; return the paths."""
-    from asmplan.fileio import atomic_path
-    from asmplan.geometry import write_glb, write_usd
-
-    out_dir.mkdir(parents=True, exist_ok=True)
     asm = assembly()
-    paths = [out_dir / "gearbox.usda", out_dir / "gearbox.glb", out_dir / "assembly.toml"]
-    write_usd(asm, paths[0])
-    write_glb(asm, paths[1])
-    with atomic_path(paths[2]) as tmp:
-        Path(tmp).write_text(sidecar_text(asm), encoding="utf-8")
-    return paths
+    return write_sample(asm, out_dir, "gearbox", sidecar_text(asm))
 
 
 def main(argv: list[str] | None = None) -> int:
