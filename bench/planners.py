@@ -53,7 +53,7 @@ class Case:
     generated: bool
 
 
-def sample_cases(with_gear9: bool) -> list[Case]:
+def sample_cases(with_geometry: bool) -> list[Case]:
     from asmplan.model import Model
     from asmplan.planner import Objective, Problem
 
@@ -62,50 +62,17 @@ def sample_cases(with_gear9: bool) -> list[Case]:
         name = path.parent.name
         form = SAMPLE_FORMS.get(name, "weighted")
         out.append(Case(f"{name} ({form})", Problem.from_model(Model.load(path)), Objective(form=form), False))
-    gear = ROOT / "samples" / "gear9" / "gear9.usda"
-    if with_gear9 and gear.exists() and not (ROOT / "samples" / "gear9" / "model.json").exists():
-        try:
-            from asmplan.extraction import extract
-            from asmplan.geometry import load_assembly
+    if with_geometry:
+        for usd in sorted((ROOT / "samples").glob("*/*.usda")):
+            name = usd.parent.name
+            try:
+                from asmplan.extraction import extract
+                from asmplan.geometry import load_assembly
 
-            model = extract(load_assembly(gear))
-            out.append(Case("gear9 (extracted, weighted)", Problem.from_model(model), Objective(), False))
-        except Exception as err:  # noqa: BLE001 - a bench should report, not stop
-            print(f"gear9 skipped: {type(err).__name__}: {err}", file=sys.stderr)
-    if with_gear9:
-        out += extracted_sample_cases()
-    return out
-
-
-# samples built as geometry (samples/make_*.py): file, objective form, problem options,
-# whether tooling picks the tools (seed 002's tools are its grasp resources T1, T2 instead)
-EXTRACTED_SAMPLES = (
-    ("motor_drive", "motor_drive.usda", "seed000", {}, True),
-    ("bearing", "bearing.usda", "seed002", {"base": ""}, False),  # seed 002 Table 2: At1 holds part 6
-)
-
-
-def extracted_sample_cases() -> list[Case]:
-    """The seed samples extracted from their solids (tools selected), under their paper's objective."""
-    from asmplan.planner import Objective, Problem, ProblemOptions
-
-    out = []
-    for name, file, form, options, tooling in EXTRACTED_SAMPLES:
-        path = ROOT / "samples" / name / file
-        if not path.exists():
-            continue
-        try:
-            from asmplan.extraction import extract
-            from asmplan.geometry import load_assembly
-            from asmplan.tooling import select_tools
-
-            model = extract(load_assembly(path))
-            if tooling:
-                model = select_tools(model).apply(model)
-            problem = Problem.from_model(model, ProblemOptions(**options))
-            out.append(Case(f"{name} (extracted, {form})", problem, Objective(form=form), False))
-        except Exception as err:  # noqa: BLE001 - a bench should report, not stop
-            print(f"{name} skipped: {type(err).__name__}: {err}", file=sys.stderr)
+                model = extract(load_assembly(usd))
+                out.append(Case(f"{name} (geometry, weighted)", Problem.from_model(model), Objective(), False))
+            except Exception as err:  # noqa: BLE001 - a bench should report, not stop
+                print(f"{name} geometry skipped: {type(err).__name__}: {err}", file=sys.stderr)
     return out
 
 
@@ -196,7 +163,7 @@ def main() -> None:
     if args.quick:
         args.seeds, args.sizes, args.timed_s = 3, [12, 30], 0.0
 
-    cases = sample_cases(not args.no_gear9) + generated_cases(args.sizes)
+    cases = sample_cases(not args.no_geometry) + generated_cases(args.sizes)
     rows: list[Row] = []
     for case in cases:
         rows += run_case(case, args)

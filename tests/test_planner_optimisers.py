@@ -337,3 +337,36 @@ def test_evaluation_budget_stops_the_run(motor: Problem) -> None:
     assert 150 <= r.extra["evaluations"] <= 150 + 20  # stops after the level that crossed it
     r = solve(motor, Objective(), "ga", seed=0, budget=Budget(iterations=3))
     assert r.iterations == 3
+
+
+def _cover_model(n_inner: int, n_free: int) -> Model:
+    """A base, a cover that traps ``n_inner`` inner parts once placed (all go in along -z), free parts."""
+    from asmplan.model import PartInfo
+
+    names = ["base", "cover"] + [f"inner{k}" for k in range(n_inner)] + [f"free{k}" for k in range(n_free)]
+    n = len(names)
+    blocks = np.zeros((6, n, n), dtype=bool)
+    for i in range(2, 2 + n_inner):
+        blocks[4, i, 1] = True  # inner part moving +z hits the cover
+    blocks[5] = blocks[4].T
+    return Model(
+        parts=[PartInfo(x) for x in names],
+        blocks=blocks,
+        part_directions={x: ["-z"] for x in names},
+        base_part="base",
+    )
+
+
+def test_construction_turns_back_from_a_placed_set_that_traps_a_part() -> None:
+    """Placing the cover early dooms the inner parts; without turning back at once, a
+    depth-first construction would exhaust every order of the free parts first."""
+    from asmplan.planner.iterative import random_feasible
+
+    problem = Problem.from_model(_cover_model(3, 30))
+    fr = Frontier(problem)
+    assert fr.dooms(1 << 0, 1)  # cover right after the base: inner parts lost
+    assert not fr.dooms(1 << 0, 2)
+    for seed in range(10):
+        seq = random_feasible(problem, np.random.default_rng(seed), max_nodes=3 * problem.n, frontier=fr)
+        assert seq is not None and problem.is_feasible(seq)
+        assert seq.index(1) > max(seq.index(k) for k in (2, 3, 4))
