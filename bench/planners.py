@@ -2,9 +2,11 @@
 
 Problems: every ``samples/*/model.json`` (each under its paper's objective
 form: seed 000's eq. 1 for the motor drive, seed 003's time for the gearbox
-tasks, the weighted count of direction and tool changes otherwise), the gear9,
-motor drive (seed000) and bearing (seed002) geometry when extraction is available, and generated problems of 12, 30, 60,
-120 and 200 parts (:func:`asmplan.planner.synthetic.random_model`).
+tasks, the weighted count of direction and tool changes otherwise), every
+sample's solids (``samples/*/*.usda``) extracted, tools selected where the
+paper has them, under the paper's objective (motor drive seed000, bearing
+seed002, others weighted), and generated problems of 12, 30, 60, 120 and 200
+parts (:func:`asmplan.planner.synthetic.random_model`).
 
 The reference is the exact planner's proven optimum where it finishes within
 ``--exact-s``; otherwise the best cost known (the best of the exact planner's
@@ -63,16 +65,40 @@ def sample_cases(with_geometry: bool) -> list[Case]:
         form = SAMPLE_FORMS.get(name, "weighted")
         out.append(Case(f"{name} ({form})", Problem.from_model(Model.load(path)), Objective(form=form), False))
     if with_geometry:
-        for usd in sorted((ROOT / "samples").glob("*/*.usda")):
-            name = usd.parent.name
-            try:
-                from asmplan.extraction import extract
-                from asmplan.geometry import load_assembly
+        out += extracted_sample_cases()
+    return out
 
-                model = extract(load_assembly(usd))
-                out.append(Case(f"{name} (geometry, weighted)", Problem.from_model(model), Objective(), False))
-            except Exception as err:  # noqa: BLE001 - a bench should report, not stop
-                print(f"{name} geometry skipped: {type(err).__name__}: {err}", file=sys.stderr)
+
+# samples built as geometry (samples/make_*.py): objective form, problem options,
+# whether tooling picks the tools (seed 002's tools are its grasp resources T1, T2 instead);
+# any other samples/*/*.usda is extracted under the weighted objective
+EXTRACTED_SAMPLES: dict[str, tuple[str, dict, bool]] = {
+    "motor_drive": ("seed000", {}, True),
+    "bearing": ("seed002", {"base": ""}, False),  # seed 002 Table 2: At1 holds part 6
+}
+
+
+def extracted_sample_cases() -> list[Case]:
+    """Every sample's solids extracted (tools selected where the paper has them), under its paper's objective."""
+    from asmplan.planner import Objective, Problem, ProblemOptions
+
+    out = []
+    for path in sorted((ROOT / "samples").glob("*/*.usda")):
+        name = path.parent.name
+        form, options, tooling = EXTRACTED_SAMPLES.get(name, ("weighted", {}, False))
+        try:
+            from asmplan.extraction import extract
+            from asmplan.geometry import load_assembly
+
+            model = extract(load_assembly(path))
+            if tooling:
+                from asmplan.tooling import select_tools
+
+                model = select_tools(model).apply(model)
+            problem = Problem.from_model(model, ProblemOptions(**options))
+            out.append(Case(f"{name} (extracted, {form})", problem, Objective(form=form), False))
+        except Exception as err:  # noqa: BLE001 - a bench should report, not stop
+            print(f"{name} skipped: {type(err).__name__}: {err}", file=sys.stderr)
     return out
 
 
@@ -156,7 +182,7 @@ def main() -> None:
     ap.add_argument("--timed-s", type=float, default=30.0, help="time budget of the 'timed' runs (0: none)")
     ap.add_argument("--timed-seeds", type=int, default=3, help="seeds of the 'timed' runs")
     ap.add_argument("--timed-from", type=int, default=120, help="smallest generated size with 'timed' runs")
-    ap.add_argument("--no-gear9", action="store_true", help="skip extracting sample geometry (gear9, motor drive, bearing)")
+    ap.add_argument("--no-geometry", "--no-gear9", dest="no_geometry", action="store_true", help="skip extracting the samples' geometry")
     ap.add_argument("--quick", action="store_true", help="samples and 12/30 parts, 3 seeds")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "planners.csv")
     args = ap.parse_args()
