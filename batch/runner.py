@@ -79,6 +79,17 @@ def clean_staging(outdir: Path) -> int:
     return n
 
 
+THREAD_ENV = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+
+
+def _limit_threads(n: int) -> None:
+    """Pool-worker initializer: N workers share the cores instead of each threading over all of
+    them (as Dask's nanny does); runs before the worker imports numpy or open3d. A value the
+    user set is kept."""
+    for var in THREAD_ENV:
+        os.environ.setdefault(var, str(n))
+
+
 def _local(todo: list[JobSpec], outdir: Path, workers: int, done: Callable[[JobSpec, JobOutcome], None]) -> None:
     """A spawn-context process pool; a dead worker costs only the jobs it held (they are
     retried in a fresh pool, and failed after MAX_POOL_CRASHES)."""
@@ -90,7 +101,9 @@ def _local(todo: list[JobSpec], outdir: Path, workers: int, done: Callable[[JobS
     queue = list(todo)
     ctx = multiprocessing.get_context("spawn")  # never fork a process holding threads or GL state
     while queue:
-        with ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=ctx) as pool:
+        threads = max(1, (os.cpu_count() or 1) // workers)
+        with ProcessPoolExecutor(max_workers=min(workers, len(queue)), mp_context=ctx,
+                                 initializer=_limit_threads, initargs=(threads,)) as pool:
             futures = {pool.submit(run_job, spec, str(outdir)): spec for spec in queue}
             queue = []
             pending = set(futures)

@@ -19,7 +19,10 @@ class _JobProgress:
 
     def __call__(self, done: int, total: int, spec: Any, outcome: Any) -> None:
         if progress_enabled():
+            if self.bar is not None and total != self.total:  # a new batch (a sweep's baseline, then its variants)
+                self.close()
             if self.bar is None:
+                self.total = total
                 self.bar = click.progressbar(length=total, label="jobs", show_pos=True,
                                              file=click.get_text_stream("stderr"))
                 self.bar.__enter__()

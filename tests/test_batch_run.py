@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 import viz_boxes as vb
 from asmplan.batch import collect_jobs, run_batch, sweep
-from asmplan.batch.summary import read_summary
+from asmplan.batch.summary import _cell, read_summary
+from asmplan.batch.work import row_from_run
 from asmplan.geometry import Assembly, Part, write_usd
 from asmplan.model import Model
 
@@ -79,6 +80,9 @@ def test_samples_and_two_broken_files_one_row_each(samples_dir, tmp_path):
         dfa = json.loads((folder / "dfa.json").read_text())
         assert int(r["levels"]) == dfa["cases"]["1"]["levels"]
         assert float(r["t_extract_s"]) > 0 and float(r["t_job_s"]) >= float(r["t_extract_s"])
+        # the row is what the run folder says (read back from its own files)
+        again = row_from_run(folder)
+        assert {k: _cell(v) for k, v in again.items() if k != "t_write_s"} == {k: r[k] for k in again if k != "t_write_s"}
     assert int(by["gear9.usda"]["parts"]) == 9
     for p in bad:
         r = by[p.name]
@@ -150,7 +154,7 @@ def test_kill_midway_then_rerun_runs_only_the_missing_jobs(tmp_path, samples_dir
     assert len(finished) == 1 and next(iter(finished)).startswith("b0-usda-")
     assert not (out / "summary.csv").exists()
     jobs = collect_jobs(inputs, OPTS)  # the CLI's options, defaults filled in: the same job ids
-    res = run_batch(jobs, out, workers=1)
+    res = run_batch(jobs, out, workers=0)  # in this process: the libraries are loaded already
     status = {r["job_id"]: r["status"] for r in res.rows}
     assert {j for j, s in status.items() if s == "skipped"} == set(finished)
     assert list(status.values()).count("done") == 1
@@ -160,14 +164,14 @@ def test_kill_midway_then_rerun_runs_only_the_missing_jobs(tmp_path, samples_dir
     assert not list(out.glob(".staging-*"))  # the killed job's staging folder is gone
     assert [r["status"] for r in read_summary(out / "summary.csv")] == [r["status"] for r in res.rows]
     # a third run does nothing but report
-    again = run_batch(jobs, out, workers=1)
+    again = run_batch(jobs, out, workers=0)
     assert [r["status"] for r in again.rows] == ["skipped"] * 2
 
 
 def test_sweep_ranks_the_merged_design_first(tmp_path):
     src = boxes(tmp_path / "four.usda")
     # a candidate naming no part of the assembly cannot be built: its variants fail, the others run
-    res = sweep(src, tmp_path / "sweep", OPTS, [["block", "bolt"], ["base", "nosuchpart"]], workers=2)
+    res = sweep(src, tmp_path / "sweep", OPTS, [["block", "bolt"], ["base", "nosuchpart"]], workers=0)
     assert res.candidates == [["block", "bolt"], ["base", "nosuchpart"]]
     assert [r["variant"] for r in res.ranking] == ["block+bolt", "baseline", "base+nosuchpart",
                                                    "block+bolt__base+nosuchpart"]
