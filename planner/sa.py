@@ -21,7 +21,9 @@ cost scale (one direction or tool change costs about 1): T from 5 down to
 Moves (``move``): "swap" exchanges two random parts, "insert" moves one part
 to a random position, "mixed" (default) picks either with equal chance; the
 insert move keeps most of the order and so stays feasible far more often
-on constrained problems.
+on constrained problems. Each proposal is tested against the predicates and
+redrawn up to ``tries`` times until it passes (the paper tests every
+generated sequence); one that never passes is scored with its penalty.
 """
 
 from __future__ import annotations
@@ -74,6 +76,7 @@ class SimulatedAnnealing(IterativePlanner):
         "moves": 20,
         "levels": 0,  # 0: as many temperature levels as t_max -> t_min takes
         "move": "mixed",
+        "tries": 10,
         "random_start": False,
         "collect": False,
         "collect_limit": 100000,
@@ -117,6 +120,19 @@ class SimulatedAnnealing(IterativePlanner):
         self._collect(run, self.current)
         return [self.current]
 
+    def propose(self, run: Run) -> list[int]:
+        """A neighbour of the current sequence that passes the predicates, if one of
+        ``tries`` random neighbours does (the paper tests each generated sequence
+        against the predicates); else the last one tried, to be scored with its penalty."""
+        p = run.params
+        problem = run.problem
+        q = neighbour(self.current.sequence, p["move"], run.rng)
+        for _ in range(max(1, int(p["tries"])) - 1):
+            if problem.is_feasible(q):
+                break
+            q = neighbour(self.current.sequence, p["move"], run.rng)
+        return q
+
     def _collect(self, run: Run, s: Scored) -> None:
         if run.params["collect"] and s.feasible and len(self.collected) < run.params["collect_limit"]:
             self.collected[s.sequence] = None
@@ -127,7 +143,7 @@ class SimulatedAnnealing(IterativePlanner):
         met: list[Scored] = []
         T = self.temperature
         for _ in range(max(1, int(p["moves"]))):
-            q = self.candidate(run, neighbour(self.current.sequence, p["move"], rng))
+            q = self.candidate(run, self.propose(run))
             met.append(q)
             self._collect(run, q)
             t = acceptance(self.current.cost, q.cost, T)
