@@ -144,7 +144,7 @@ def run_case(case: Case, args: argparse.Namespace) -> list[Row]:
     if case.generated and p.n >= args.timed_from and args.timed_s > 0:
         configs.append(("timed", {"repair": True}, args.timed_s))
     runs: dict[tuple[str, str], list[tuple[float, bool, float]]] = {}
-    for planner in HEURISTICS:
+    for planner in args.planners:
         for cname, params, time_s in configs:
             prm = {} if planner == "aco" else dict(params)  # the ants build feasible sequences
             out = []
@@ -184,6 +184,7 @@ def main() -> None:
     ap.add_argument("--timed-from", type=int, default=120, help="smallest generated size with 'timed' runs")
     ap.add_argument("--no-geometry", "--no-gear9", dest="no_geometry", action="store_true", help="skip extracting the samples' geometry")
     ap.add_argument("--quick", action="store_true", help="samples and 12/30 parts, 3 seeds")
+    ap.add_argument("--planners", nargs="*", default=list(HEURISTICS), choices=HEURISTICS, help="metaheuristics to run")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "planners.csv")
     args = ap.parse_args()
     if args.quick:
