@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .merging import MergeRule
 from .objective import Objective
-from .problem import Problem
+from .problem import Problem, bits
 
 
 @dataclass
@@ -55,6 +56,10 @@ class Compiled:
     cache: dict[int, tuple | None] = field(default_factory=dict)
     moves_cache: dict[int, list[tuple[int, list[int]]]] = field(default_factory=dict)
     cache_limit: int = 4_000_000
+    wl: float = 0.0  # weight of the levels term (seed 001 section 4)
+    rule: MergeRule | None = None  # its merge rule when wl is not zero
+    lv_link: list[int] = field(default_factory=list)  # per part: partners sharing an allowed direction
+    lv_cache: dict[int, int] = field(default_factory=dict)  # placed -> remaining parts with a partner
 
     def aux_state(self, placed: int) -> int:
         out = 0
@@ -168,8 +173,45 @@ class Compiled:
             self.cache[child] = info
         return info
 
-    def h(self, placed: int, lp: int, d: int, t: int, parent: int = -1) -> float:
-        """Lower bound on the cost still to come from state (placed, last part, d, t).
+    def levels_lb(self, placed: int, m: int) -> float:
+        """Lower bound on the levels term still to come from (placed, merge context ``m``).
+
+        Every remaining step pays 1 (the first part 0) unless it merges; the
+        second part of a merge is a remaining part with a partner (a remaining
+        part, or the last part when ``m`` leaves it open, linked and sharing an
+        allowed direction): at most ``u`` of them. With pairs the merged pairs
+        are disjoint and only the last part may be a member already placed:
+        at most ``(u + open) // 2`` merges.
+        """
+        rest = ((1 << self.n) - 1) & ~placed
+        r = rest.bit_count()
+        paying = r - 1 if not placed and r else r
+        if self.wl < 0:
+            return self.wl * paying
+        a = self.lv_cache.get(placed)
+        if a is None:
+            a = 0
+            x = rest
+            while x:
+                low = x & -x
+                i = low.bit_length() - 1
+                x ^= low
+                if self.lv_link[i] & rest:
+                    a |= low
+            if len(self.lv_cache) < self.cache_limit:
+                self.lv_cache[placed] = a
+        rule = self.rule
+        if m and rule is not None:
+            a |= rule.candidates(m)
+        u = a.bit_count()
+        if rule is not None and not rule.chains:
+            u = (u + (1 if m else 0)) // 2
+        return self.wl * max(paying - u, 0)
+
+    def h(
+        self, placed: int, lp: int, d: int, t: int, parent: int = -1, m: int = 0
+    ) -> float:
+        """Lower bound on the cost still to come from state (placed, last part, d, t, merge context m).
 
         Per remaining part its least own cost; then, for direction changes, a
         family of remaining parts whose still-open direction sets are pairwise
@@ -204,6 +246,8 @@ class Compiled:
                 if w > v:
                     v = w
             lb += self.ct * max(v, 0)
+        if self.wl:
+            lb += self.levels_lb(placed, m)
         return lb
 
 
@@ -346,6 +390,18 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
     dir_chains = _chains(dir_masks, pred) if cd > 0 else []
     tool_chains = _chains(tool_mask, pred) if ct > 0 else []
     static = not problem.aux and all(m == 0 for opts in dir_opts for _, m in opts)
+    wl = float(w["levels"])
+    rule = objective.merge_rule(problem)
+    lv_link = []
+    if rule is not None:
+        for i in range(n):
+            lv_link.append(
+                sum(
+                    1 << j
+                    for j in bits(rule.link_mask[i])
+                    if dir_masks[i] & dir_masks[j]
+                )
+            )
     obstructs_tool = [0] * n
     for j, m in enumerate(problem.tool_block_mask or []):
         for k in range(n):
@@ -384,4 +440,7 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
         obstructs_tool=obstructs_tool,
         aux=aux,
         setup=setup,
+        wl=wl,
+        rule=rule,
+        lv_link=lv_link,
     )

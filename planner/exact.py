@@ -61,14 +61,16 @@ class SearchOutcome:
     message: str = ""
 
 
-def _children(problem: Problem, cp: Compiled, placed: int, lp: int, d: int, t: int):
-    """Yield (step cost, part, direction, tool index chosen, tool state after) for every move."""
+def _children(problem: Problem, cp: Compiled, placed: int, lp: int, d: int, t: int, m: int = 0):
+    """Yield (step cost, part, direction, tool index chosen, tool state after, merge context
+    after) for every move."""
     aux_before = cp.aux_state(placed) if cp.aux and cp.wr else 0
     moves = cp.moves_cache.get(placed)
     if moves is None:
         moves = problem.feasible_moves(placed)
         if len(cp.moves_cache) < cp.cache_limit:
             cp.moves_cache[placed] = moves
+    rule = cp.rule
     for i, dirs in moves:
         base = cp.own[i]
         if cp.ws and placed:
@@ -79,11 +81,16 @@ def _children(problem: Problem, cp: Compiled, placed: int, lp: int, d: int, t: i
             base += cp.wtime * cp.setup.get((lp, i), 0.0)
         for a in dirs:
             c1 = base + (cp.cd if d >= 0 and a != d else 0.0)
+            m2 = 0
+            if rule is not None:
+                merged, m2 = rule.step(m, placed, d, i, a)
+                if placed and not merged:
+                    c1 += cp.wl
             for tt, xt in zip(cp.tools[i], cp.tool_extra[i], strict=True):
                 if tt < 0:
-                    yield c1, i, a, -1, t
+                    yield c1, i, a, -1, t, m2
                 else:
-                    yield c1 + xt + (cp.ct if t >= 0 and tt != t else 0.0), i, a, tt, tt
+                    yield c1 + xt + (cp.ct if t >= 0 and tt != t else 0.0), i, a, tt, tt, m2
 
 
 def _dive(
@@ -111,18 +118,18 @@ def _dive(
     prune_dead = not math.isfinite(bound)
 
     def ordered(state, g):
-        placed, lp, d, t = state
+        placed, lp, d, t, m = state
         ch = []
-        for c, i, a, tt, ts in _children(problem, cp, placed, lp, d, t):
+        for c, i, a, tt, ts, m2 in _children(problem, cp, placed, lp, d, t, m):
             child = placed | 1 << i
             if child in dead:
                 continue
             if lazy:
-                ch.append((c, c, i, a, tt, ts))
+                ch.append((c, c, i, a, tt, ts, m2))
                 continue
-            f = g + c + cp.h(child, i, a, ts, placed)
+            f = g + c + cp.h(child, i, a, ts, placed, m2)
             if f < bound - EPS:
-                ch.append((f, c, i, a, tt, ts))
+                ch.append((f, c, i, a, tt, ts, m2))
         ch.sort(key=lambda x: (x[0], x[2], x[3]))
         return iter(ch)
 
@@ -146,10 +153,10 @@ def _dive(
             deadline is not None and nodes % 64 == 0 and time.perf_counter() > deadline
         ):
             return None
-        _, c, i, a, tt, ts = nxt
-        child = (state[0] | 1 << i, i if cp.uses_setup else -1, a, ts)
+        _, c, i, a, tt, ts, m2 = nxt
+        child = (state[0] | 1 << i, i if cp.uses_setup else -1, a, ts, m2)
         if lazy:
-            f = g + c + cp.h(child[0], child[1], a, ts, state[0])
+            f = g + c + cp.h(child[0], child[1], a, ts, state[0], m2)
             if not f < bound - EPS:
                 if not math.isfinite(f) and prune_dead:
                     dead.add(child[0])
@@ -160,16 +167,28 @@ def _dive(
 
 
 def _dominated(
-    labels: dict[tuple[int, int], float], d: int, t: int, g: float, cd: float, ct: float
+    labels: dict[tuple[int, int, int], float],
+    d: int,
+    t: int,
+    m: int,
+    g: float,
+    cd: float,
+    ct: float,
+    cl: float = 0.0,
 ) -> bool:
-    """Whether a kept label of the same placed set is at least as good as (d, t, g).
+    """Whether a kept label of the same placed set is at least as good as (d, t, m, g).
 
-    A label (d', t', g') can copy any continuation of (d, t), paying at most
-    one direction change and one tool change more, so it dominates when
-    ``g' + cd [d' != d] + ct [t' != t] <= g``.
+    A label (d', t', m', g') can copy any continuation of (d, t, m), paying at
+    most one direction change, one tool change and one merge more (``cl``, the
+    levels weight: the merges of one continuation from two states differ by at
+    most one, see :mod:`.merging`), so it dominates when
+    ``g' + cd [d' != d] + ct [t' != t] + cl [(d', m') != (d, m)] <= g``.
     """
-    for (d2, t2), g2 in labels.items():
-        if g2 + (cd if d2 != d else 0.0) + (ct if t2 != t else 0.0) <= g + EPS:
+    for (d2, t2, m2), g2 in labels.items():
+        extra = (cd if d2 != d else 0.0) + (ct if t2 != t else 0.0)
+        if cl and (d2 != d or m2 != m):
+            extra += cl
+        if g2 + extra <= g + EPS:
             return True
     return False
 
@@ -197,7 +216,7 @@ def astar(
     t0 = time.perf_counter()
     cp = compile_problem(problem, objective)
     full = problem.full
-    start = (0, -1, -1, -1)
+    start = (0, -1, -1, -1, 0)
     max_states = budget.max_states if budget.max_states is not None else 2_000_000
     deadline = None if budget.time_s is None else t0 + budget.time_s
 
@@ -207,14 +226,15 @@ def astar(
     if dive is not None:
         best_cost, best_path = dive
 
-    g_best: dict[tuple[int, int, int, int], float] = {start: 0.0}
-    parent: dict[tuple[int, int, int, int], tuple] = {start: (None, -1, -1, -1)}
-    # per (placed set, last part): (direction, tool) -> cost of the labels kept
-    set_labels: dict[tuple[int, int], dict[tuple[int, int], float]] = {}
-    cd, ct = cp.cd, cp.ct
-    dominate = use_dominance and cd >= 0 and ct >= 0
+    State = tuple[int, int, int, int, int]
+    g_best: dict[State, float] = {start: 0.0}
+    parent: dict[State, tuple] = {start: (None, -1, -1, -1)}
+    # per (placed set, last part): (direction, tool, merge context) -> cost of the labels kept
+    set_labels: dict[tuple[int, int], dict[tuple[int, int, int], float]] = {}
+    cd, ct, cl = cp.cd, cp.ct, cp.wl
+    dominate = use_dominance and cd >= 0 and ct >= 0 and cl >= 0
     h0 = cp.h(0, -1, -1, -1)
-    heap: list[tuple[float, int, int, float, tuple[int, int, int, int]]] = [(h0, 0, 0, 0.0, start)]
+    heap: list[tuple[float, int, int, float, State]] = [(h0, 0, 0, 0.0, start)]
     counter = 0
     expanded = 0
     generated = 0
@@ -229,7 +249,7 @@ def astar(
         if f >= best_cost - EPS:
             heap.clear()  # nothing left can beat the incumbent: it is optimal
             break
-        placed, lp, d, t = state
+        placed, lp, d, t, m = state
         if placed == full:
             goal_state = state
             best_cost = g
@@ -243,11 +263,11 @@ def astar(
             if stopped:
                 heapq.heappush(heap, (f, negdepth, 0, g, state))
                 break
-        for c, i, a, tt, ts in _children(problem, cp, placed, lp, d, t):
+        for c, i, a, tt, ts, m2 in _children(problem, cp, placed, lp, d, t, m):
             generated += 1
             g2 = g + c
             child_placed = placed | 1 << i
-            key = (child_placed, i if cp.uses_setup else -1, a, ts)
+            key = (child_placed, i if cp.uses_setup else -1, a, ts, m2)
             old = g_best.get(key)
             if old is not None and old <= g2 + EPS:
                 continue
@@ -255,15 +275,15 @@ def astar(
             if dominate:
                 sk = (child_placed, key[1])
                 labels = set_labels.get(sk)
-                if labels is not None and _dominated(labels, a, ts, g2, cd, ct):
+                if labels is not None and _dominated(labels, a, ts, m2, g2, cd, ct, cl):
                     continue
-            f2 = g2 + cp.h(child_placed, key[1], a, ts, placed)
+            f2 = g2 + cp.h(child_placed, key[1], a, ts, placed, m2)
             if f2 >= best_cost - EPS:
                 continue
             if dominate:
                 if labels is None:
                     labels = set_labels[sk] = {}
-                labels[(a, ts)] = g2
+                labels[(a, ts, m2)] = g2
             g_best[key] = g2
             parent[key] = (state, i, a, tt)
             counter += 1
@@ -344,12 +364,13 @@ def layered_dp(
     deadline = None if budget.time_s is None else t0 + budget.time_s
     best_cost = math.inf
     best_path = None
-    dive = _dive(problem, cp, (0, -1, -1, -1), 0.0, dive_nodes, deadline=deadline)
+    dive = _dive(problem, cp, (0, -1, -1, -1, 0), 0.0, dive_nodes, deadline=deadline)
     if dive is not None:
         best_cost, best_path = dive
-    cd, ct = max(cp.cd, 0.0), max(cp.ct, 0.0)
-    Label = tuple[int, int, int]
-    layer: dict[int, dict[Label, tuple[float, tuple | None]]] = {0: {(-1, -1, -1): (0.0, None)}}
+    cd, ct, cl = max(cp.cd, 0.0), max(cp.ct, 0.0), abs(cp.wl)
+    rule = cp.rule
+    Label = tuple[int, int, int, int]  # (last part, direction, tool, merge context)
+    layer: dict[int, dict[Label, tuple[float, tuple | None]]] = {0: {(-1, -1, -1, 0): (0.0, None)}}
     layers = [layer]
     total = 1
     expanded = generated = 0
@@ -374,32 +395,40 @@ def layered_dp(
                 if box is None:
                     box = nxt[child] = {}
                 nlp = i if cp.uses_setup else -1
-                for (lp, d, t), (g, _) in labels.items():
+                for (lp, d, t, m), (g, _) in labels.items():
                     b0 = g + base
                     if cp.uses_setup and lp >= 0:
                         b0 += cp.wtime * cp.setup.get((lp, i), 0.0)
                     for a in dirs:
                         c1 = b0 + (cp.cd if d >= 0 and a != d else 0.0)
+                        m2 = 0
+                        if rule is not None:
+                            merged, m2 = rule.step(m, placed, d, i, a)
+                            if placed and not merged:
+                                c1 += cp.wl
                         for tt, xt in zip(cp.tools[i], cp.tool_extra[i], strict=True):
                             if tt < 0:
                                 g2, ts = c1, t
                             else:
                                 g2, ts = c1 + xt + (cp.ct if t >= 0 and tt != t else 0.0), tt
                             generated += 1
-                            key = (nlp, a, ts)
+                            key = (nlp, a, ts, m2)
                             old = box.get(key)
                             if old is None or g2 < old[0] - EPS:
-                                box[key] = (g2, (placed, (lp, d, t), i, a, tt))
+                                box[key] = (g2, (placed, (lp, d, t, m), i, a, tt))
         # prune: bound against the incumbent, then dominance within a set
         for child in list(nxt):
             box = nxt[child]
             keep = {}
             for key, val in sorted(box.items(), key=lambda kv: kv[1][0]):
-                f = val[0] + cp.h(child, key[0], key[1], key[2])
+                f = val[0] + cp.h(child, key[0], key[1], key[2], -1, key[3])
                 if f >= best_cost - EPS:
                     continue
                 if use_dominance and any(
-                    v[0] + (cd if k[1] != key[1] else 0.0) + (ct if k[2] != key[2] else 0.0)
+                    v[0]
+                    + (cd if k[1] != key[1] else 0.0)
+                    + (ct if k[2] != key[2] else 0.0)
+                    + (cl if (k[1], k[3]) != (key[1], key[3]) else 0.0)
                     <= val[0] + EPS
                     and k[0] == key[0]
                     for k, v in keep.items()
@@ -414,7 +443,7 @@ def layered_dp(
             # mid-layer: every complete sequence passes through a label of this layer
             for child, box in layer.items():
                 for key, (g, _) in box.items():
-                    lb_cut = min(lb_cut, g + cp.h(child, key[0], key[1], key[2]))
+                    lb_cut = min(lb_cut, g + cp.h(child, key[0], key[1], key[2], -1, key[3]))
             break
         total += sum(len(b) for b in nxt.values())
         layer = nxt
@@ -428,7 +457,7 @@ def layered_dp(
         if stopped and _k < n - 1:
             for child, box in layer.items():
                 for key, (g, _) in box.items():
-                    lb_cut = min(lb_cut, g + cp.h(child, key[0], key[1], key[2]))
+                    lb_cut = min(lb_cut, g + cp.h(child, key[0], key[1], key[2], -1, key[3]))
             break
     else:
         stopped = ""

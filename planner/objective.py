@@ -16,7 +16,12 @@ Step terms (the ``k``-th part ``i`` placed into the set ``S`` of earlier parts):
   task (seed 003's task-to-task times, ``model.extra["setup_times_s"]``);
 - ``stability``: minus ``sum_{j in S} s_ij`` (seed 002 eq. 9-10), with the
   constant ``2n``, so the total is seed 002's ``2n - v_s``;
-- ``feasibility``: 1 when the step is not feasible (seed 002's ``n - v_p``).
+- ``feasibility``: 1 when the step is not feasible (seed 002's ``n - v_p``);
+- ``levels``: seed 001 section 4's assembly levels after merging parts: 0 for
+  the first part and for a part that merges into its predecessor's part
+  (touch, same direction; case 2 also one material and no relative motion;
+  pairs or chains, :mod:`.merging`), 1 otherwise; the sum is (n - 1) minus
+  the merges. Tracked only when its weight is not zero.
 
 Forms (:data:`FORMS`):
 
@@ -30,6 +35,10 @@ Forms (:data:`FORMS`):
   ``v_t`` counts tool changes, whose tools are the grasp resources when
   tooling gave none. ``fitness = cost = f``.
 - ``time``: total assembly time in seconds (seed 003), infeasible steps penalised.
+- ``levels``: fewest assembly levels after merging (seed 001 section 4), then
+  fewest direction changes (weight 0.01: lexicographic below 101 parts);
+  ``merge_case`` 1 or 2 and ``merge_grouping`` "pairs" (the paper's tables)
+  or "chains" choose the rule.
 """
 
 from __future__ import annotations
@@ -40,6 +49,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import PlanningError
+from .merging import CASES, GROUPINGS, MergeRule
 from .problem import Problem, bits
 
 TERMS: tuple[str, ...] = (
@@ -49,6 +59,7 @@ TERMS: tuple[str, ...] = (
     "time",
     "stability",
     "feasibility",
+    "levels",
 )
 
 # form -> default weights (user weights override these)
@@ -64,6 +75,7 @@ FORMS: dict[str, dict[str, float]] = {
     "time": {"time": 1.0, "feasibility": 1000.0},
     "directions": {"direction_changes": 1.0, "feasibility": 100.0},
     "tools": {"tool_changes": 1.0, "feasibility": 100.0},
+    "levels": {"levels": 1.0, "direction_changes": 0.01, "feasibility": 100.0},
 }
 
 SEED000_FEASIBILITY_INDEX = 2.0  # Table 3: 0.2222 = 1/(0.5*4 + 0.5*9 - 2)
@@ -76,17 +88,28 @@ class Objective:
     weights : term -> weight, merged over the form's defaults (:data:`FORMS`)
     tool_change_s, reorientation_s : seconds added to ``time`` per tool change
         and per direction change
+    merge_case, merge_grouping : the ``levels`` term's rule (seed 001 section 4):
+        case 1 (contact, same direction) or 2 (also one material, no relative
+        motion); "pairs" (disjoint pairs, as the paper's Tables 3-4) or "chains"
     """
 
     form: str = "weighted"
     weights: Mapping[str, float] = field(default_factory=dict)
     tool_change_s: float = 0.0
     reorientation_s: float = 0.0
+    merge_case: int = 1
+    merge_grouping: str = "pairs"
 
     def __post_init__(self) -> None:
         if self.form not in FORMS:
             raise PlanningError(
                 f"unknown objective form {self.form!r}; valid forms: {', '.join(FORMS)}"
+            )
+        if self.merge_case not in CASES:
+            raise PlanningError(f"unknown DFA case {self.merge_case!r}; valid cases: 1, 2")
+        if self.merge_grouping not in GROUPINGS:
+            raise PlanningError(
+                f"unknown grouping {self.merge_grouping!r}; valid: {', '.join(GROUPINGS)}"
             )
         bad = [k for k in self.weights if k not in TERMS]
         if bad:
@@ -105,6 +128,8 @@ class Objective:
                 tuple(sorted(self.weights.items())),
                 self.tool_change_s,
                 self.reorientation_s,
+                self.merge_case,
+                self.merge_grouping,
             )
         )
 
@@ -125,12 +150,26 @@ class Objective:
         return cost
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out: dict[str, Any] = {
             "form": self.form,
             "weights": {k: v for k, v in self.weights.items() if v},
             "tool_change_s": self.tool_change_s,
             "reorientation_s": self.reorientation_s,
         }
+        if self.uses_levels():
+            out["merge_case"] = self.merge_case
+            out["merge_grouping"] = self.merge_grouping
+        return out
+
+    def uses_levels(self) -> bool:
+        """Whether the ``levels`` term counts (it needs the merge context between steps)."""
+        return self.w("levels") != 0.0
+
+    def merge_rule(self, problem: Problem) -> MergeRule | None:
+        """The ``levels`` term's rule on ``problem``, or None when the term has no weight."""
+        if not self.uses_levels():
+            return None
+        return problem.merge_rule(self.merge_case, self.merge_grouping)
 
     def uses_setup(self, problem: Problem) -> bool:
         """Whether the step cost depends on the previous part (seed 003 setup times)."""
@@ -148,8 +187,13 @@ class Objective:
         direction: int,
         tool: str | None,
         feasible: bool,
+        merge_ctx: int = 0,
     ) -> dict[str, float]:
-        """Raw term values of one step (``prev_* = -1 / None`` before the first step)."""
+        """Raw term values of one step (``prev_* = -1 / None`` before the first step).
+
+        merge_ctx : the merge context before the step (:meth:`.merging.MergeRule.step`),
+            used by ``levels``, which is in the result only when its weight is not zero
+        """
         dc = 1.0 if prev_dir >= 0 and direction >= 0 and direction != prev_dir else 0.0
         tc = 1.0 if tool is not None and prev_tool is not None and tool != prev_tool else 0.0
         rc = 0.0
@@ -164,7 +208,7 @@ class Objective:
         if placed and problem.support_value is not None:
             col = problem.support_value[part]
             s = float(sum(int(col[j]) for j in bits(placed)))
-        return {
+        out = {
             "direction_changes": dc,
             "tool_changes": tc,
             "resource_changes": rc,
@@ -172,6 +216,11 @@ class Objective:
             "support": s,
             "feasibility": 0.0 if feasible else 1.0,
         }
+        rule = self.merge_rule(problem)
+        if rule is not None:
+            merged = bool(placed) and rule.merges(merge_ctx, prev_dir, part, direction)
+            out["levels"] = 0.0 if (merged or not placed) else 1.0
+        return out
 
     def combine(self, terms: Mapping[str, float]) -> float:
         """Weighted step cost from :meth:`step_terms`' output."""
@@ -183,6 +232,7 @@ class Objective:
             + w["time"] * terms["time"]
             - w["stability"] * terms["support"]
             + w["feasibility"] * terms["feasibility"]
+            + w["levels"] * terms.get("levels", 0.0)
         )
 
 
@@ -198,6 +248,7 @@ class StepCost:
     cost: float
     terms: dict[str, float]
     why: list[str] = field(default_factory=list)
+    merged: bool = False  # merges into the previous step's part (``levels`` term)
 
 
 @dataclass
@@ -221,6 +272,22 @@ class Evaluation:
     sequence: list[int] = field(default_factory=list)
     direction_names: list[str] = field(default_factory=list)
 
+    def groups(self) -> list[list[str]]:
+        """The sequence cut into merged parts (``levels`` term; singletons without it)."""
+        out: list[list[str]] = []
+        for s in self.steps:
+            if s.merged and out:
+                out[-1].append(s.name)
+            else:
+                out.append([s.name])
+        return out
+
+    def notation(self, labels: Mapping[str, str] | None = None) -> str:
+        """Seed 001's notation of the merged sequence, e.g. ``1-(2-3)-(4-5)-6-7-9-8``."""
+        lab = labels or {}
+        parts = ["-".join(lab.get(x, x) for x in g) for g in self.groups()]
+        return "-".join(f"({p})" if len(g) > 1 else p for p, g in zip(parts, self.groups(), strict=True))
+
     def explain(self) -> list[str]:
         """One line per step, then the totals."""
         out = []
@@ -237,6 +304,8 @@ class Evaluation:
                 flags.append("tool change")
             if s.terms["resource_changes"]:
                 flags.append("auxiliary resources change")
+            if s.merged:
+                flags.append(f"merges into {self.steps[k - 1].name}'s part")
             if not s.feasible:
                 flags.append("INFEASIBLE")
             line = f"{k + 1:>3}. {s.name} along {d} with {s.tool or '-'}: cost {s.cost:g}"
@@ -250,6 +319,8 @@ class Evaluation:
             f"time {t['time_s']:g} s, infeasible steps {self.n_infeasible}, cost {self.cost:g}, "
             f"fitness {self.fitness:g}"
         )
+        if "levels" in t:
+            out[-1] += f", levels {t['levels']:g} ({self.notation()})"
         return out
 
 
@@ -282,7 +353,8 @@ def evaluate(
 
     Where ``directions`` / ``tools`` are not given (or an entry is None), each
     step takes the feasible direction and candidate tool that minimise the total
-    cost (Viterbi over (direction, tool in hand)). Infeasible sequences are
+    cost (Viterbi over (direction, tool in hand), and the merge context when
+    the ``levels`` term counts). Infeasible sequences are
     scored too: an infeasible step may take any of the part's allowed
     directions and pays the ``feasibility`` weight.
     """
@@ -301,10 +373,11 @@ def evaluate(
         feas_dirs.append(problem.feasible_directions(placed, i))
         placed |= 1 << i
 
-    # Viterbi: state (direction, tool in hand) -> (cost, back-pointer state, chosen tool, step feasible)
-    states: dict[tuple[int, str | None], tuple[float, Any, str | None, bool]] = {
-        (-1, None): (0.0, None, None, True)
-    }
+    rule = objective.merge_rule(problem)
+    # Viterbi: state (direction, tool in hand, merge context) -> (cost, back-pointer state,
+    # chosen tool, step feasible); the context stays 0 unless the levels term counts
+    State = tuple[int, str | None, int]
+    states: dict[State, tuple[float, Any, str | None, bool]] = {(-1, None, 0): (0.0, None, None, True)}
     layers = []
     prev_part = -1
     for k, i in enumerate(seq):
@@ -322,21 +395,22 @@ def evaluate(
             t_opts = [want_t]
         else:
             t_opts = list(problem.tool_candidates[i]) or [None]
-        new: dict[tuple[int, str | None], tuple[float, Any, str | None, bool]] = {}
-        for (pd, pt), (c0, _, _, _) in states.items():
+        new: dict[State, tuple[float, Any, str | None, bool]] = {}
+        for (pd, pt, pm), (c0, _, _, _) in states.items():
             for d, ok in d_opts:
+                m2 = rule.step(pm, S, pd, i, d)[1] if rule is not None else 0
                 for t in t_opts:
-                    terms = objective.step_terms(problem, S, prev_part, pd, pt, i, d, t, ok)
+                    terms = objective.step_terms(problem, S, prev_part, pd, pt, i, d, t, ok, pm)
                     c = c0 + objective.combine(terms)
-                    key = (d, t if t is not None else pt)
+                    key = (d, t if t is not None else pt, m2)
                     if key not in new or c < new[key][0] - 1e-12:
-                        new[key] = (c, (pd, pt), t, ok)
+                        new[key] = (c, (pd, pt, pm), t, ok)
         layers.append(new)
         states = new
         prev_part = i
 
     # back-track the cheapest path
-    key = min(states, key=lambda s: (states[s][0], s[0], str(s[1])))
+    key = min(states, key=lambda s: (states[s][0], s[0], str(s[1]), s[2]))
     chosen: list[tuple[int, str | None, bool]] = []
     for layer in reversed(layers):
         c, back, t, ok = layer[key]
@@ -348,11 +422,12 @@ def evaluate(
     totals = {
         k: 0.0 for k in ("direction_changes", "tool_changes", "resource_changes", "time_s", "v_s")
     }
-    pd, pt, pp = -1, None, -1
+    pd, pt, pp, pm = -1, None, -1, 0
     n_inf = 0
+    merges = 0
     for k, i in enumerate(seq):
         d, t, ok = chosen[k]
-        terms = objective.step_terms(problem, placed_before[k], pp, pd, pt, i, d, t, ok)
+        terms = objective.step_terms(problem, placed_before[k], pp, pd, pt, i, d, t, ok, pm)
         why = (
             []
             if ok
@@ -360,7 +435,17 @@ def evaluate(
                 problem.why_not(placed_before[k], i) or ["not feasible along the given direction"]
             )
         )
-        steps.append(StepCost(i, problem.names[i], d, t, ok, objective.combine(terms), terms, why))
+        merged = False
+        if rule is not None:
+            merged, pm = rule.step(pm, placed_before[k], pd, i, d)
+            if merged:
+                merges += 1
+                why.append(
+                    f"merges with {problem.names[pp]} into one part (seed 001 {rule.describe()})"
+                )
+        steps.append(
+            StepCost(i, problem.names[i], d, t, ok, objective.combine(terms), terms, why, merged)
+        )
         totals["direction_changes"] += terms["direction_changes"]
         totals["tool_changes"] += terms["tool_changes"]
         totals["resource_changes"] += terms["resource_changes"]
@@ -374,6 +459,9 @@ def evaluate(
     totals["v_p"] = float(n - n_inf)
     totals["stability_deficit"] = 2.0 * n - totals["v_s"]
     totals["infeasible_steps"] = float(n_inf)
+    if rule is not None:
+        totals["levels"] = float(max(n - 1, 0) - merges)
+        totals["merges"] = float(merges)
     totals["cost"] = cost
     totals["fitness"] = fit
     return Evaluation(

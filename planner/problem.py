@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import PlanningError
 from ..model import Model
+from .merging import CASES, MergeLinks, MergeRule
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +96,10 @@ class Problem:
     setup_s : (from, to) -> seconds between consecutive tasks (seed 003), may be empty
     task_time_s : (n,) float, the model's task time, else the least fastening time of its tools
     tool_time_s : [i] tool name -> fastening time, for parts timed by their tools
+    merge_links : case -> :class:`~.merging.MergeLinks` for the ``levels`` term
+        (seed 001 section 4); filled on demand from ``model`` by :meth:`merge_rule`,
+        or given with :meth:`set_merge_link`
+    model : the model the problem was built from (None when built by hand)
     """
 
     n: int
@@ -118,6 +123,11 @@ class Problem:
     tool_time_s: list[dict[str, float]] = field(default_factory=list)
     options: ProblemOptions = field(default_factory=ProblemOptions)
     name: str = ""
+    merge_links: dict[int, MergeLinks] = field(default_factory=dict, repr=False)
+    model: Model | None = field(default=None, repr=False, compare=False)
+    _merge_rules: dict[tuple[int, str], MergeRule] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     # ------------------------------------------------------------------ build
     @classmethod
@@ -284,6 +294,7 @@ class Problem:
             setup_s=setup,
             options=opt,
             name=model.name,
+            model=model,
         )
 
     def step_time(self, part: int, tool: str | None) -> float:
@@ -293,6 +304,47 @@ class Problem:
             if t is not None:
                 return t
         return float(self.task_time_s[part])
+
+    # ------------------------------------------------------------ merging
+    def set_merge_link(
+        self, link: np.ndarray, compat: np.ndarray | None = None, case: int | None = None
+    ) -> None:
+        """Give the ``levels`` term its merge matrices instead of asking the DFA stage.
+
+        link : (n, n) bool, pairs that may merge when placed one after the other
+            along one direction; compat : (n, n) bool or None, pairs that may
+            share a merged part (chains; None: no condition beyond ``link``);
+            case : 1 or 2, or None for both.
+        """
+        links = MergeLinks.given(self.n, link, compat)
+        for c in CASES if case is None else (int(case),):
+            if c not in CASES:
+                raise PlanningError(f"unknown DFA case {c!r}; valid cases: 1, 2")
+            self.merge_links[c] = links
+        self._merge_rules.clear()
+
+    def merge_rule(self, case: int = 1, grouping: str = "pairs") -> MergeRule:
+        """The merge rule of the ``levels`` term (seed 001 section 4) for ``case`` and ``grouping``.
+
+        Matrices given with :meth:`set_merge_link`, else computed once from the
+        model by :func:`asmplan.dfa.link_for` (contact and one direction; case 2
+        also one material and no relative motion, from the sidecar).
+        """
+        rule = self._merge_rules.get((case, grouping))
+        if rule is not None:
+            return rule
+        if case not in CASES:
+            raise PlanningError(f"unknown DFA case {case!r}; valid cases: 1, 2")
+        links = self.merge_links.get(case)
+        if links is None:
+            if self.model is None:
+                raise PlanningError(
+                    "the levels term needs merge links: build the problem with Problem.from_model"
+                    " or give them with Problem.set_merge_link"
+                )
+            links = self.merge_links[case] = MergeLinks.from_model(self.model, case)
+        rule = self._merge_rules[(case, grouping)] = MergeRule(links, grouping, case)
+        return rule
 
     # ------------------------------------------------------------ predicates
     @property
