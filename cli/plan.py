@@ -46,13 +46,31 @@ def _pairs(text: str | None, what: str, number: bool) -> dict[str, Any]:
     "form",
     default="weighted",
     show_default=True,
-    help="Objective form: weighted, seed000 (eq. 1), seed002 (eq. 11), time, directions, tools.",
+    help="Objective form: weighted, seed000 (eq. 1), seed002 (eq. 11), time, directions, tools, "
+    "levels (seed 001 s. 4: fewest assembly levels after merging parts, then fewest direction changes).",
 )
 @click.option(
     "--weights",
     default="",
     help="Term weights, e.g. direction_changes=0.5,tool_changes=0.5 "
-    "(terms: direction_changes tool_changes resource_changes time stability feasibility).",
+    "(terms: direction_changes tool_changes resource_changes time stability feasibility levels).",
+)
+@click.option(
+    "--case",
+    "merge_case",
+    type=click.Choice(["1", "2"]),
+    default="1",
+    show_default=True,
+    help="Levels term (seed 001 s. 4): 1 merges touching parts that go in along one direction; "
+    "2 also needs one material and no relative motion (sidecar moves_relative_to).",
+)
+@click.option(
+    "--grouping",
+    "merge_grouping",
+    type=click.Choice(["pairs", "chains"]),
+    default="pairs",
+    show_default=True,
+    help="Levels term: merge disjoint pairs (seed 001 Tables 3-4) or let a merged part grow.",
 )
 @click.option("--param", "params", multiple=True, help="Planner parameter k=v (repeatable).")
 @click.option("--base", default=None, help="Base part that goes first (overrides the model's).")
@@ -92,6 +110,8 @@ def plan(
     planner: str,
     form: str,
     weights: str,
+    merge_case: str,
+    merge_grouping: str,
     params: tuple[str, ...],
     base: str | None,
     budget_s: float | None,
@@ -116,7 +136,14 @@ def plan(
     When no sequence is feasible, says where every order gets stuck and which
     parts must go in together.
 
+    With --objective levels (or a levels weight) it searches every feasible
+    sequence for the fewest assembly levels once touching parts that go in
+    along one direction are merged (seed 001 section 4; --case 2 also needs
+    one material and no relative motion; --grouping pairs or chains).
+
     Example: asmplan plan samples/motor_drive/model.json --objective seed000 -o plan.json
+
+    Example: asmplan plan model.json --objective levels --case 2
     """
     from ..errors import InfeasibleError
     from ..model import Model
@@ -135,7 +162,14 @@ def plan(
         use_resources=not no_resources,
         base=base,
     )
-    objective = Objective(form, w, tool_change_s=tool_change_s, reorientation_s=reorientation_s)
+    objective = Objective(
+        form,
+        w,
+        tool_change_s=tool_change_s,
+        reorientation_s=reorientation_s,
+        merge_case=int(merge_case),
+        merge_grouping=merge_grouping,
+    )
     budget = Budget(time_s=budget_s, iterations=iterations, max_states=max_states)
     try:
         result, pl = plan_model(m, objective, planner, budget, seed, p, options)
@@ -193,12 +227,17 @@ def plan(
         f"direction changes {t.get('direction_changes', 0):g}, tool changes {t.get('tool_changes', 0):g}, "
         f"time {t.get('time_s', 0):g} s, cost {t.get('cost', 0):g}, fitness {t.get('fitness', float('inf')):g}"
     )
+    if "levels" in t:
+        click.echo(
+            f"levels {t['levels']:g} after {t.get('merges', 0):g} merges (case {merge_case}, "
+            f"{merge_grouping}): {result.evaluation.notation(_labels(m))}"
+        )
     if explain:
         for line in result.evaluation.explain()[:-1]:
             click.echo(line)
         for k, st in enumerate(pl.steps, 1):
             for w in st.why:
-                if not w.startswith(("direction change", "tool change")):  # shown above
+                if not w.startswith(("direction change", "tool change", "merges with")):  # shown above
                     click.echo(f"{k:>3}. {st.part}: {w}")
     click.echo(f"{pl.planner}: {pl.message} ({result.elapsed_s:.3f} s)")
     if "feasible_sequences" in pl.extra:
@@ -213,6 +252,14 @@ def plan(
         click.echo(f"Pareto front (direction changes, tool changes): {pts}")
     if output:
         click.echo(f"wrote {output}")
+
+
+def _labels(model) -> dict[str, str]:
+    """Seed numbers (attribute ``number``) as labels when every part has a distinct one."""
+    nums = [p.attributes.get("number") for p in model.parts]
+    if all(x is not None for x in nums) and len({str(x) for x in nums}) == len(nums):
+        return {p.name: str(x) for p, x in zip(model.parts, nums, strict=True)}
+    return {}
 
 
 @click.command()

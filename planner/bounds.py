@@ -60,6 +60,7 @@ class Compiled:
     rule: MergeRule | None = None  # its merge rule when wl is not zero
     lv_link: list[int] = field(default_factory=list)  # per part: partners sharing an allowed direction
     lv_cache: dict[int, int] = field(default_factory=dict)  # placed -> remaining parts with a partner
+    dir_parts: list[int] = field(default_factory=list)  # per direction: parts that may take it
 
     def aux_state(self, placed: int) -> int:
         out = 0
@@ -173,15 +174,17 @@ class Compiled:
             self.cache[child] = info
         return info
 
-    def levels_lb(self, placed: int, m: int) -> float:
-        """Lower bound on the levels term still to come from (placed, merge context ``m``).
+    def levels_lb(self, placed: int, m: int, d: int = -1) -> float:
+        """Lower bound on the levels term still to come from (placed, merge context ``m``, direction ``d``).
 
         Every remaining step pays 1 (the first part 0) unless it merges; the
-        second part of a merge is a remaining part with a partner (a remaining
-        part, or the last part when ``m`` leaves it open, linked and sharing an
-        allowed direction): at most ``u`` of them. With pairs the merged pairs
-        are disjoint and only the last part may be a member already placed:
-        at most ``(u + open) // 2`` merges.
+        second part of a merge is a remaining part with a partner: a remaining
+        part linked to it that shares an allowed direction, or the last part
+        when ``m`` leaves it open and the part may go along ``d``. At most
+        ``u`` of them. With pairs the merged pairs are disjoint and only the
+        last part may be a member already placed: at most ``(u + open) // 2``
+        merges. (Consistent: a step that merges removes its part from the
+        count; one that opens the last part had a partner itself.)
         """
         rest = ((1 << self.n) - 1) & ~placed
         r = rest.bit_count()
@@ -201,11 +204,13 @@ class Compiled:
             if len(self.lv_cache) < self.cache_limit:
                 self.lv_cache[placed] = a
         rule = self.rule
-        if m and rule is not None:
-            a |= rule.candidates(m)
+        cand = 0
+        if m and rule is not None and d >= 0:
+            cand = rule.candidates(m) & self.dir_parts[d]
+            a |= cand
         u = a.bit_count()
         if rule is not None and not rule.chains:
-            u = (u + (1 if m else 0)) // 2
+            u = (u + (1 if cand else 0)) // 2
         return self.wl * max(paying - u, 0)
 
     def h(
@@ -247,7 +252,7 @@ class Compiled:
                     v = w
             lb += self.ct * max(v, 0)
         if self.wl:
-            lb += self.levels_lb(placed, m)
+            lb += self.levels_lb(placed, m, d)
         return lb
 
 
@@ -443,4 +448,8 @@ def compile_problem(problem: Problem, objective: Objective) -> Compiled:
         wl=wl,
         rule=rule,
         lv_link=lv_link,
+        dir_parts=[
+            sum(1 << i for i in range(n) if dir_masks[i] >> a & 1)
+            for a in range(len(problem.direction_names))
+        ],
     )

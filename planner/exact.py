@@ -1,12 +1,15 @@
 """Exact planner: A* / branch and bound over placed sets, with a proven optimum or a gap.
 
-A search state is ``(S, last part, last direction, tool in hand)``: ``S`` the
-placed set as a bitset, the last part only when the objective has
-task-to-task setup times (seed 003). Every objective of :mod:`.objective` is
-a sum of step costs, so the best path from the empty set to the full set is
-the optimum. The heuristic is a consistent lower bound on the cost still to
-come (so the reduced step costs are non-negative and the first goal popped is
-optimal, even with seed 002's negative stability credits):
+A search state is ``(S, last part, last direction, tool in hand, merge
+context)``: ``S`` the placed set as a bitset, the last part only when the
+objective has task-to-task setup times (seed 003), the merge context only
+when the objective counts seed 001's assembly levels (:mod:`.merging`: which
+unplaced parts may still merge into the last part's group; exact for pairs
+and chains). Every objective of :mod:`.objective` is a sum of step costs, so
+the best path from the empty set to the full set is the optimum. The
+heuristic is a consistent lower bound on the cost still to come (so the
+reduced step costs are non-negative and the first goal popped is optimal,
+even with seed 002's negative stability credits):
 
 - per remaining part: its least possible own cost (task time, minimum setup
   time into it, its largest possible stability credit);
@@ -14,12 +17,15 @@ optimal, even with seed 002's negative stability credits):
   directions; every forced direction not yet in hand costs one change
   (one fewer before the first step);
 - tool changes: a family of part classes with pairwise disjoint candidate
-  sets, each still to be served, costs one change each, the same way.
+  sets, each still to be served, costs one change each, the same way;
+- levels: every remaining step pays one level unless it merges, and only a
+  remaining part with a partner (linked, sharing an allowed direction) can
+  merge; with pairs, at most half of them (:meth:`.bounds.Compiled.levels_lb`).
 
 A greedy dive first gives an incumbent; children whose bound reaches it are
 pruned (branch and bound). States dominated by a cheaper state of the same
-placed set (cheaper by more than one direction and one tool change) are
-dropped. Under a state or time budget the search stops with the best
+placed set (cheaper by more than one direction and one tool change, and one
+merge when the direction or merge context differs) are dropped. Under a state or time budget the search stops with the best
 sequence known, the smallest bound on the open list as a proven lower bound,
 and the gap between them.
 """

@@ -19,6 +19,7 @@ from asmplan.dfa import DfaOptions, fewest_levels, link_for, reduce_levels
 from asmplan.errors import PlanningError
 from asmplan.model import Model, PartInfo
 from asmplan.planner import Budget, Objective, Problem, evaluate, solve
+from asmplan.planner.bounds import compile_problem
 from asmplan.planner.counting import enumerate_feasible
 from asmplan.planner.fastscore import FastCost
 from dfa_gear9 import gear9_model, seq_indices
@@ -250,3 +251,55 @@ def test_exact_levels_optimum_is_the_brute_force_minimum(model, case, grouping, 
         assert evaluate(problem, obj, s).totals["levels"] == counted[tuple(s)]
     # and the DFA stage's own search agrees
     assert fewest_levels(model, opt, problem=problem).best.levels == brute
+    # the levels bound is consistent, the whole bound admissible, along the optimum and another sequence
+    for s in (r.sequence, feasible[-1]):
+        _check_bound_along(problem, obj, evaluate(problem, obj, s))
+
+
+def _check_bound_along(problem: Problem, obj: Objective, ev) -> None:
+    """Levels bound: lb <= the step's levels + lb of the next state, 0 at the end; h <= cost to go.
+
+    (The direction-change bound is admissible but not always consistent: a
+    greedy family can shrink by two members in one step.)
+    """
+    cp = compile_problem(problem, obj)
+    rule = obj.merge_rule(problem)
+    placed, d, m = 0, -1, 0
+    lb = cp.levels_lb(0, 0, -1)
+    to_go = sum(s.cost for s in ev.steps)
+    assert cp.h(0, -1, -1, -1) <= to_go + 1e-9
+    for step in ev.steps:
+        _, m2 = rule.step(m, placed, d, step.part, step.direction)
+        child = placed | 1 << step.part
+        lb2 = cp.levels_lb(child, m2, step.direction)
+        assert lb <= step.terms["levels"] + lb2
+        to_go -= step.cost
+        assert cp.h(child, -1, step.direction, -1, placed, m2) <= to_go + 1e-9
+        placed, d, m, lb = child, step.direction, m2, lb2
+    assert lb == 0
+
+
+@pytest.mark.parametrize(("args", "levels", "notation"), [
+    ([], 6, "(2-3)-(4-5)"),
+    (["--case", "2"], 7, "(2-3)-4-5"),
+    (["--grouping", "chains"], 5, "(2-3-4-5)"),
+])
+def test_cli_plan_levels_objective(gear, tmp_path, capsys, args, levels, notation):
+    """``asmplan plan model.json --objective levels [--case 2] [--grouping chains]`` writes the proven optimum."""
+    from asmplan.cli.main import main
+    from asmplan.plan import Plan
+
+    model_path = tmp_path / "gear9.json"
+    gear.save(model_path)
+    target = tmp_path / "plan.json"
+    with pytest.raises(SystemExit) as e:
+        main(["plan", str(model_path), "--objective", "levels", *args, "-o", str(target)])
+    out = capsys.readouterr().out
+    assert e.value.code == 0
+    plan = Plan.load(target)
+    assert plan.optimal is True and plan.feasible
+    assert plan.totals["levels"] == levels and plan.totals["merges"] == 8 - levels
+    assert plan.objective["merge_case"] == (2 if "2" in args else 1)
+    assert f"levels {levels} after {8 - levels} merges" in out and notation in out
+    merged = [s.part for s in plan.steps if any(w.startswith("merges with") for w in s.why)]
+    assert len(merged) == 8 - levels
