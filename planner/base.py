@@ -10,6 +10,7 @@ never breaks the others.
 from __future__ import annotations
 
 import importlib
+import json
 import logging
 import math
 from collections.abc import Callable, Mapping
@@ -135,6 +136,7 @@ class Result:
             },
             message=self.message,
             model=problem.name or None,
+            extra={k: v for k, v in extra.items() if _json_ok(v)},
         )
 
 
@@ -147,6 +149,15 @@ def _mask(seq: list[int], k: int) -> int:
 
 def _finite(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
+
+
+def _json_ok(v: Any) -> bool:
+    """Whether ``v`` can go into the plan JSON as it is (finite numbers, plain containers)."""
+    try:
+        json.dumps(v, allow_nan=False)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def _jsonable(v: Any) -> bool:
