@@ -8,8 +8,10 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 
 need_apt=()
-ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0' || need_apt+=(libusb-1.0-0)
-ldconfig -p 2>/dev/null | grep -q 'libgomp.so.1' || need_apt+=(libgomp1)
+# read the cache once: `ldconfig -p | grep -q` fails under pipefail when grep stops early
+libs=$(ldconfig -p 2>/dev/null || true)
+grep -q 'libusb-1.0.so.0' <<<"$libs" || need_apt+=(libusb-1.0-0)
+grep -q 'libgomp.so.1' <<<"$libs" || need_apt+=(libgomp1)
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "bootstrap: installing system packages: ${need_apt[*]}" >&2
   sudo_=""; [ "$(id -u)" -eq 0 ] || sudo_="sudo"
