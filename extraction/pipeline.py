@@ -174,6 +174,19 @@ def _part_directions(assembly: Assembly, path: Any) -> dict[str, list[str]] | No
     return out or None
 
 
+def _task_times(assembly: Assembly, path: Any) -> dict[str, float] | None:
+    """Task times a sidecar gives per part (attribute ``task_time_s``, seed 003 Table 2)."""
+    out: dict[str, float] = {}
+    for p in assembly.parts:
+        given = p.attributes.get("task_time_s")
+        if given is None:
+            continue
+        if isinstance(given, bool) or not isinstance(given, (int, float)) or not np.isfinite(given) or given < 0:
+            raise InputError(path, f"part {p.name}: task_time_s must be a number of seconds >= 0, not {given!r}")
+        out[p.name] = float(given)
+    return out or None
+
+
 def _resources(assembly: Assembly, path: Any) -> list[Resource]:
     """Seed 002 robotic resources from the sidecar's ``[resources.<name>]`` tables.
 
@@ -337,6 +350,7 @@ def extract(assembly: Assembly, options: ExtractOptions | None = None, progress:
         stability=sup.stability,
         tool_access=tools.tool_access,
         part_directions=_part_directions(assembly, path),
+        task_times_s=_task_times(assembly, path),
         resources=resources,
         base_part=assembly.base_part,
         overlaps=list(overlaps),

@@ -123,3 +123,15 @@ def test_strict_interlock_that_lenient_frees_is_a_finding():
     assert "--overlap-policy lenient frees them" in found[0].message
     found = _interlock_findings(["screw", "block", "cage"], res, "lenient")
     assert "the lenient policy in use frees them" in found[0].message
+
+
+def test_sidecar_task_times_become_the_models_task_times():
+    """Per-part ``task_time_s`` (seed 003 Table 2 in the gearbox sidecar) reaches ``model.task_times_s``."""
+    config = block_on_plate()
+    config[1][3]["task_time_s"] = 4.5
+    m = extract(to_assembly(config))
+    assert m.task_times_s == {"block": 4.5}
+
+    config[1][3]["task_time_s"] = "soon"
+    with pytest.raises(InputError, match="block: task_time_s must be a number of seconds >= 0, not 'soon'"):
+        extract(to_assembly(config))

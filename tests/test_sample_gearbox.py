@@ -112,8 +112,8 @@ def model(asm):
     from asmplan.extraction import extract
 
     m = extract(asm)
-    # the sidecar's per-part task times are the model's task times (seed 003)
-    m.task_times_s = {p.name: float(p.attributes["task_time_s"]) for p in m.parts}
+    # extraction carries the sidecar's per-part task times into the model (seed 003 Table 2)
+    assert m.task_times_s == {p.name: float(p.attributes["task_time_s"]) for p in m.parts}
     return m
 
 
