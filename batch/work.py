@@ -60,8 +60,12 @@ def _time_limit(seconds: float | None):
         yield
         return
 
+    message = f"job exceeded its time limit of {seconds:g} s"
+    fired: list[bool] = []
+
     def fire(signum: int, frame: Any) -> None:
-        raise JobTimeout(f"job exceeded its time limit of {seconds:g} s")
+        fired.append(True)
+        raise JobTimeout(message)
 
     old = signal.signal(signal.SIGALRM, fire)
     signal.setitimer(signal.ITIMER_REAL, seconds)
@@ -70,6 +74,10 @@ def _time_limit(seconds: float | None):
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+    # The alarm can land inside a C extension's Python callback (fcl's broad phase, open3d),
+    # where the raised exception is ignored and the job runs on: it still failed its limit.
+    if fired:
+        raise JobTimeout(message)
 
 
 def row_from_run(result_or_folder: Any) -> dict[str, Any]:

@@ -187,6 +187,8 @@ def test_sweep_ranks_the_merged_design_first(tmp_path):
 
 
 def test_a_job_over_its_time_limit_fails_and_leaves_nothing(small_inputs, tmp_path):
+    # the exact planner's 2 s budget: the alarm may land where a C extension's callback swallows
+    # it (fcl, open3d); the job must fail its limit all the same, on a fast machine too
     jobs = collect_jobs(small_inputs[:1], OPTS, timeout_s=0.2)
     res = run_batch(jobs, tmp_path / "out", workers=0)  # SIGALRM in this (main) thread
     (row,) = res.rows
