@@ -187,9 +187,11 @@ def test_sweep_ranks_the_merged_design_first(tmp_path):
 
 
 def test_a_job_over_its_time_limit_fails_and_leaves_nothing(small_inputs, tmp_path):
-    # the exact planner's 2 s budget: the alarm may land where a C extension's callback swallows
-    # it (fcl, open3d); the job must fail its limit all the same, on a fast machine too
-    jobs = collect_jobs(small_inputs[:1], OPTS, timeout_s=0.2)
+    # SA given a time budget and no iteration cap uses all of it, so the job outlasts its limit
+    # on any machine, warm or cold (the four boxes alone take well under 0.2 s once imported);
+    # the alarm may land where a C extension's callback swallows it: the job still fails
+    slow = {**OPTS, "planner": "sa", "budget_s": 5.0}
+    jobs = collect_jobs(small_inputs[:1], slow, timeout_s=0.2)
     res = run_batch(jobs, tmp_path / "out", workers=0)  # SIGALRM in this (main) thread
     (row,) = res.rows
     assert row["status"] == "failed" and row["error"].startswith("JobTimeout: job exceeded its time limit of 0.2 s")
