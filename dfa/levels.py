@@ -135,16 +135,28 @@ def resolve_part(model: Model, token: str | int) -> int:
     """
     if isinstance(token, (int, np.integer)):
         return model.index(int(token))
+    k = part_position(model.names, model.parts, token)
+    if k is None:
+        raise PlanningError(f"no part {token!r}; parts are: {', '.join(model.names)}")
+    return k
+
+
+def part_position(names: Sequence[str], parts: Sequence[Any], token: str | int) -> int | None:
+    """Position of the part a text token names: its name, else (digits) its ``number``
+    attribute, else a 1-based position; None when nothing matches.
+
+    ``parts`` are a model's or an assembly's parts (anything with ``attributes``).
+    """
     t = str(token).strip()
-    if t in model.names:
-        return model.names.index(t)
+    if t in names:
+        return list(names).index(t)
     if t.isdigit():
-        for k, p in enumerate(model.parts):
+        for k, p in enumerate(parts):
             if str(p.attributes.get("number", "")) == t:
                 return k
-        if 1 <= int(t) <= model.n:
+        if 1 <= int(t) <= len(parts):
             return int(t) - 1
-    raise PlanningError(f"no part {token!r}; parts are: {', '.join(model.names)}")
+    return None
 
 
 def parse_sequence(model: Model, text: str | Sequence[str | int]) -> list[int]:

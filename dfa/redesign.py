@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry.assembly import Assembly, Part
+from .levels import part_position
 from .merge import combine_attributes, merged_name, renamed_attributes
 
 log = logging.getLogger(__name__)
@@ -27,16 +28,10 @@ def resolve_assembly_part(assembly: Assembly, token: str | int) -> int:
         if not 0 <= int(token) < len(assembly.parts):
             raise InputError(assembly.source, f"part index {token} out of range")
         return int(token)
-    t = str(token).strip()
-    if t in assembly.names:
-        return assembly.names.index(t)
-    if t.isdigit():
-        for k, p in enumerate(assembly.parts):
-            if str(p.attributes.get("number", "")) == t:
-                return k
-        if 1 <= int(t) <= len(assembly.parts):
-            return int(t) - 1
-    raise InputError(assembly.source, f"no part {token!r} to merge; parts are: {', '.join(assembly.names)}")
+    k = part_position(assembly.names, assembly.parts, token)
+    if k is None:
+        raise InputError(assembly.source, f"no part {token!r} to merge; parts are: {', '.join(assembly.names)}")
+    return k
 
 
 def to_manifold(part: Part, source=None):
