@@ -122,24 +122,25 @@ def cylindrical_axis(normals: np.ndarray, tol: DfaTolerances) -> np.ndarray | No
     nrm = np.asarray(normals, dtype=float).reshape(-1, 3)
     if len(nrm) < 3:
         return None
+    def fit(sample: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """Axis = least-variance direction of ``sample``; every normal radial or axial to it?"""
+        _, _, vt = np.linalg.svd(sample, full_matrices=False)
+        axis = vt[-1] / np.linalg.norm(vt[-1])
+        dots = np.abs(nrm @ axis)
+        radial = nrm[dots <= tol.axis_cos]
+        ok = bool(((dots <= tol.axis_cos) | (dots >= 1.0 - tol.axis_cos)).all()) and len(radial) >= 3
+        return axis, dots, radial, ok
+
     # the axis is the direction most perpendicular to the radial normals; try the
-    # least-variance direction of all normals and of the non-axial ones
-    _, _, vt = np.linalg.svd(nrm, full_matrices=False)
-    axis = vt[-1] / np.linalg.norm(vt[-1])
-    dots = np.abs(nrm @ axis)
-    radial = nrm[dots <= tol.axis_cos]
-    axial_ok = (dots <= tol.axis_cos) | (dots >= 1.0 - tol.axis_cos)
-    if not axial_ok.all() or len(radial) < 3:
+    # least-variance direction of all normals, then of the non-axial ones
+    axis, dots, radial, ok = fit(nrm)
+    if not ok:
         # shoulder faces dominate the SVD: fit the axis to the radial normals alone
         cands = nrm[dots < 1.0 - tol.axis_cos]
         if len(cands) < 3:
             return None
-        _, _, vt = np.linalg.svd(cands, full_matrices=False)
-        axis = vt[-1] / np.linalg.norm(vt[-1])
-        dots = np.abs(nrm @ axis)
-        radial = nrm[dots <= tol.axis_cos]
-        axial_ok = (dots <= tol.axis_cos) | (dots >= 1.0 - tol.axis_cos)
-        if not axial_ok.all() or len(radial) < 3:
+        axis, _, radial, ok = fit(cands)
+        if not ok:
             return None
     if float((radial @ radial.T).min()) > tol.min_spread_cos:
         return None
