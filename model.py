@@ -74,6 +74,17 @@ class Direction:
         return {"name": self.name, "vector": list(self.vector)}
 
 
+def opposite_indices(vectors: np.ndarray) -> np.ndarray:
+    """(D,) int: index of each direction's opposite among ``vectors`` ((D, 3) unit), or -1."""
+    vectors = np.asarray(vectors, dtype=float).reshape(-1, 3)
+    opp = np.full(len(vectors), -1)
+    for a, v in enumerate(vectors):
+        k = int(np.argmin(np.linalg.norm(vectors + v, axis=1)))
+        if np.linalg.norm(vectors[k] + v) < 1e-6:
+            opp[a] = k
+    return opp
+
+
 def axis_directions() -> list[Direction]:
     """The six axis directions, in the fixed order ``+x -x +y -y +z -z``."""
     return [Direction(n, AXIS_VECTORS[n]) for n in AXES]
@@ -318,14 +329,8 @@ class Model:
         raise KeyError(f"no direction {name!r}; directions are: {' '.join(names)}")
 
     def opposite(self) -> np.ndarray:
-        """(D,) int: index of each direction's opposite."""
-        vec = np.array([d.vector for d in self.directions], dtype=float)
-        opp = np.full(len(vec), -1)
-        for a, v in enumerate(vec):
-            k = int(np.argmin(np.linalg.norm(vec + v, axis=1)))
-            if np.linalg.norm(vec[k] + v) < 1e-6:
-                opp[a] = k
-        return opp
+        """(D,) int: index of each direction's opposite (-1 where there is none)."""
+        return opposite_indices(np.array([d.vector for d in self.directions], dtype=float))
 
     def mechanical(self) -> np.ndarray:
         """(n, n, n) bool dense view of ``tool_access``: [i, j, k] k obstructs fastening (i, j)."""
@@ -341,8 +346,9 @@ class Model:
             raise ModelError(path, "model has no parts")
         if len(set(self.names)) != n:
             raise ModelError(path, "part names are not unique")
-        if (self.opposite() < 0).any():
-            bad = [d.name for d, o in zip(self.directions, self.opposite(), strict=True) if o < 0]
+        opp = self.opposite()
+        if (opp < 0).any():
+            bad = [d.name for d, o in zip(self.directions, opp, strict=True) if o < 0]
             raise ModelError(path, f"direction(s) without an opposite: {', '.join(bad)}")
         for label, arr, shape in (
             ("liaison", self.liaison, (n, n)),
@@ -354,7 +360,6 @@ class Model:
             if arr is not None and arr.shape != shape:
                 raise ModelError(path, f"{label} has shape {arr.shape}, expected {shape}")
         if self.blocks is not None:
-            opp = self.opposite()
             for a in range(D):
                 if not np.array_equal(self.blocks[opp[a]], self.blocks[a].T):
                     raise ModelError(

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import Direction, Overlap
+from ..model import Direction, Overlap, opposite_indices
 from .prepare import PreparedPart
 from .tolerances import Tolerances
 
@@ -96,16 +96,6 @@ def frame(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.cross(d, u)
 
 
-def opposites(vectors: np.ndarray) -> np.ndarray:
-    """(D,) int: index of each direction's opposite among ``vectors`` ((D, 3) unit), or -1."""
-    opp = np.full(len(vectors), -1)
-    for a, v in enumerate(vectors):
-        k = int(np.argmin(np.linalg.norm(vectors + v, axis=1)))
-        if np.linalg.norm(vectors[k] + v) < 1e-6:
-            opp[a] = k
-    return opp
-
-
 def compute_blocking(
     parts: list[PreparedPart],
     directions: list[Direction],
@@ -132,7 +122,7 @@ def compute_blocking(
         raise ValueError(f"direction(s) with a zero vector: {', '.join(bad)}")
     if D:
         vectors = vectors / norms[:, None]
-    opp = opposites(vectors)
+    opp = opposite_indices(vectors)
     canon = [a for a in range(D) if opp[a] < 0 or a < opp[a]]
     timings: dict[str, float] = {}
     notes: list[str] = []
