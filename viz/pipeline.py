@@ -197,9 +197,11 @@ def _plan(model: Model, options: RunOptions, stages: _Stages, warnings: list[str
         # A time budget alone makes a metaheuristic run until the time is up; for a mere
         # comparison with a proven optimum its own default iteration count is enough.
         cls = registry[name]
-        its = cls.defaults.get(getattr(cls, "iterations_param", ""), None) if default_iterations else None
-        # a default of 0 means "as many as the schedule takes" (SA's levels), not zero iterations
-        budget = Budget(time_s=max(seconds, 0.05), iterations=int(its) if its else None)
+        its = None
+        if default_iterations and hasattr(cls, "iterations_limit"):
+            # the planner resolves its own default (SA's levels=0: as many as its cooling takes)
+            its = int(cls().iterations_limit(dict(cls.defaults)))
+        budget = Budget(time_s=max(seconds, 0.05), iterations=its)
         result = solve(problem, objective, name, budget, options.seed)
         plan = result.to_plan(problem, objective)
         plan.model = model.name or model.source or None
