@@ -19,7 +19,8 @@ guessed silently: every fact not stated by the user is listed in
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -106,7 +107,15 @@ class TriState:
         return None if c < 0 else c == 1
 
     def __setitem__(self, ij: tuple[int, int], value: bool | None) -> None:
+        if not self.codes.flags.writeable:  # an all-unknown table (a read-only view) until now
+            self.codes = np.array(self.codes)
         self.codes[ij] = -1 if value is None else int(bool(value))
+
+    @classmethod
+    def unknown(cls, n: int) -> TriState:
+        """An (n, n) table of unknowns held as a read-only view of one cell (no n^2 memory, no
+        n^2 fill: 0.04 s a table at 8,000 parts); a write makes it a real array."""
+        return cls(np.broadcast_to(np.int8(-1), (n, n)))
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -132,10 +141,34 @@ class PairFacts:
     base: int | None
     motion_source: dict[tuple[int, int], str] = field(default_factory=dict)
     assumptions: list[str] = field(default_factory=list)
+    # what :meth:`for_options` needs to state another case's assumptions over the same tables:
+    # (infer_rotation, tolerances) the tables were built with, and the case-free notes
+    tables_of: tuple | None = field(default=None, repr=False, compare=False)
+    notes: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    _upper: tuple[np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def n(self) -> int:
         return len(self.names)
+
+    def contact_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """(i, j) with i < j and ``contact[i, j]``, row by row (np.argwhere(np.triu(contact, 1))'s
+        order), computed once: the pairs every link test runs over (sparse in contact)."""
+        if self._upper is None:
+            i, j = true_pairs(self.contact)
+            up = i < j
+            self._upper = (i[up], j[up])
+        return self._upper
+
+    def for_options(self, options: DfaOptions) -> PairFacts:
+        """These facts with the assumptions ``options`` states (its case and unknown policies),
+        the tables shared: what :func:`pair_facts` of the same model and options gives, without
+        building the (n, n) tables again. ``options`` must infer motion as these facts did."""
+        if self.tables_of is not None and self.tables_of != (options.infer_rotation, options.tolerances):
+            raise ValueError("for_options: these facts were built with another infer_rotation / tolerances")
+        out = replace(self, assumptions=_assumptions(self, options))
+        out._upper = self._upper
+        return out
 
 
 def cylindrical_axis(normals: np.ndarray, tol: DfaTolerances) -> np.ndarray | None:
@@ -181,18 +214,58 @@ def _axis_label(axis: np.ndarray) -> str:
     return "(" + ", ".join(f"{c:.3f}" for c in axis) + ")"
 
 
+def true_pairs(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.nonzero`` of a 2-D bool array, in its order, fast when few cells are set: the bytes
+    are scanned as 64-bit words first (0.025 s instead of 0.15 s for 8,000 x 8,000)."""
+    a = np.ascontiguousarray(a, dtype=bool)
+    cols = a.shape[1] if a.ndim == 2 else 1
+    flat = a.reshape(-1).view(np.uint8)
+    m = flat.size // 8 * 8
+    words = np.flatnonzero(flat[:m].view(np.uint64))
+    r, c = np.nonzero(flat[:m].reshape(-1, 8)[words])
+    pos = np.concatenate([words[r] * 8 + c, np.flatnonzero(flat[m:]) + m])
+    return pos // cols, pos % cols
+
+
+class MotionSource(Mapping):
+    """(i, j) -> where a motion fact came from: "geometry: ..." where it was inferred, else
+    "sidecar" for every pair whose motion is known (a dict of every known pair held n^2 entries
+    when the sidecar declares motion)."""
+
+    def __init__(self, codes: np.ndarray, geometry: dict[tuple[int, int], str]) -> None:
+        self.codes, self.geometry = codes, geometry
+
+    def __getitem__(self, ij: tuple[int, int]) -> str:
+        if ij in self.geometry:
+            return self.geometry[ij]
+        i, j = ij
+        if i != j and 0 <= i < len(self.codes) and 0 <= j < len(self.codes) and self.codes[i, j] >= 0:
+            return "sidecar"
+        raise KeyError(ij)
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        i, j = true_pairs(self.codes >= 0)
+        keys = {(int(a), int(b)) for a, b in zip(i.tolist(), j.tolist(), strict=True) if a != b}
+        return iter(sorted(keys | set(self.geometry)))
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
+
+
 def pair_facts(model: Model, options: DfaOptions | None = None) -> PairFacts:
-    """Collect contact, material and motion facts of every pair of ``model``'s parts."""
+    """Collect contact, material and motion facts of every pair of ``model``'s parts.
+
+    The tables depend on ``options`` only through ``infer_rotation`` and its tolerances: for
+    another case over the same model, :meth:`PairFacts.for_options` restates the assumptions
+    without building them again."""
     opt = options or DfaOptions()
     n, names = model.n, model.names
     contact = np.zeros((n, n), dtype=bool) if model.liaison is None else np.asarray(model.liaison, dtype=bool)
-    assumptions: list[str] = []
-    if model.liaison is None:
-        assumptions.append("the model has no liaison matrix: no two parts count as touching")
     mats = [p.material for p in model.parts]
-    same = TriState(np.full((n, n), -1, dtype=np.int8))
+    same = TriState.unknown(n)
     known = np.array([m is not None for m in mats], dtype=bool)
-    if known.any():  # in numpy: a Python loop over the pairs took minutes at 8,000 parts
+    if known.any():
+        same = TriState(np.full((n, n), -1, dtype=np.int8))  # in numpy: a Python loop over the pairs took minutes at 8,000 parts
         code: dict[str, int] = {}
         codes = np.array([-1 if m is None else code.setdefault(m, len(code)) for m in mats])
         eq = codes[:, None] == codes[None, :]
@@ -201,33 +274,33 @@ def pair_facts(model: Model, options: DfaOptions | None = None) -> PairFacts:
         same.codes[known] = 0
         same.codes[:, ~known] = -1
         same.codes[eq] = 1
-    unknown_mat = [names[i] for i in range(n) if mats[i] is None]
-    if unknown_mat and opt.case == 2:
-        verb = "forbids" if opt.unknown_material == "block" else "permits"
-        assumptions.append(
-            f"material unknown for {', '.join(unknown_mat)}: an unknown material {verb} a case 2 merge"
-        )
 
     declared: list[set[str] | None] = []
     for p in model.parts:
         mr = p.attributes.get("moves_relative_to")
         declared.append(None if mr is None else {str(x) for x in mr})
+    bad_names: list[str] = []
     for k, d in enumerate(declared):
         if d:
             bad = sorted(d - set(names))
             if bad:
-                assumptions.append(f"{names[k]}: moves_relative_to names unknown part(s) {', '.join(bad)} (ignored)")
-    moves = TriState(np.full((n, n), -1, dtype=np.int8))
-    source: dict[tuple[int, int], str] = {}
-    for i in range(n) if any(x is not None for x in declared) else ():
-        for j in range(n):
-            if i == j:
-                continue
-            di, dj = declared[i], declared[j]
-            if (di is not None and names[j] in di) or (dj is not None and names[i] in dj):
-                moves[i, j], source[i, j] = True, "sidecar"
-            elif di is not None or dj is not None:
-                moves[i, j], source[i, j] = False, "sidecar"
+                bad_names.append(f"{names[k]}: moves_relative_to names unknown part(s) {', '.join(bad)} (ignored)")
+    moves = TriState.unknown(n)
+    has = np.array([d is not None for d in declared], dtype=bool)
+    if has.any():  # in numpy: the pair loop was 64 M Python steps at 8,000 parts
+        moves = TriState(np.full((n, n), -1, dtype=np.int8))
+        # a pair is known (False) when either part declares its motion, True when either names the other
+        moves.codes[has, :] = 0
+        moves.codes[:, has] = 0
+        index = {nm: k for k, nm in enumerate(names)}
+        for i, d in enumerate(declared):
+            for nm in d or ():
+                j = index.get(nm)
+                if j is not None and j != i:
+                    moves.codes[i, j] = moves.codes[j, i] = 1
+        np.fill_diagonal(moves.codes, -1)
+    geometry: dict[tuple[int, int], str] = {}
+    rotation: list[str] = []
     if opt.infer_rotation:
         for c in model.contacts:
             i, j = c.i, c.j
@@ -237,26 +310,51 @@ def pair_facts(model: Model, options: DfaOptions | None = None) -> PairFacts:
             if axis is not None:
                 why = f"geometry: cylindrical contact about {_axis_label(axis)} (infer_rotation)"
                 moves[i, j] = moves[j, i] = True
-                source[i, j] = source[j, i] = why
-                assumptions.append(f"assumed {names[i]} and {names[j]} turn relative to each other: {why[10:]}")
-    if opt.case == 2:
-        unknown_pairs = [  # in numpy: a loop over the pairs took seconds at 8,000 parts
-            (int(i), int(j)) for i, j in np.argwhere(np.triu(contact & (moves.codes < 0), 1))
-        ]
-        if unknown_pairs:
-            verb = "forbids" if opt.unknown_motion == "block" else "permits"
-            listed = ", ".join(f"{names[i]}/{names[j]}" for i, j in unknown_pairs)
-            assumptions.append(
-                f"relative motion unknown for touching pair(s) {listed}: unknown motion {verb} a case 2 merge"
-            )
+                geometry[i, j] = geometry[j, i] = why
+                rotation.append(f"assumed {names[i]} and {names[j]} turn relative to each other: {why[10:]}")
     base = None
     if model.base_part is not None and model.base_part in names:
         base = names.index(model.base_part)
     facts = PairFacts(
         names=list(names), contact=contact, same_material=same, moves=moves,
-        kinds=[p.kind for p in model.parts], base=base, motion_source=source, assumptions=assumptions,
+        kinds=[p.kind for p in model.parts], base=base, motion_source=MotionSource(moves.codes, geometry),
+        tables_of=(opt.infer_rotation, opt.tolerances),
+        notes={"no_liaison": model.liaison is None, "unknown_material": [names[i] for i in range(n) if mats[i] is None],
+               "bad_names": bad_names, "rotation": rotation},
     )
+    facts.assumptions = _assumptions(facts, opt)
     return facts
+
+
+def _assumptions(facts: PairFacts, opt: DfaOptions) -> list[str]:
+    """What the facts assume under ``opt`` (case 2 adds the unknown materials and motions)."""
+    notes, names = facts.notes, facts.names
+    out: list[str] = []
+    if notes.get("no_liaison"):
+        out.append("the model has no liaison matrix: no two parts count as touching")
+    unknown_mat = notes.get("unknown_material", [])
+    if unknown_mat and opt.case == 2:
+        verb = "forbids" if opt.unknown_material == "block" else "permits"
+        out.append(f"material unknown for {', '.join(unknown_mat)}: an unknown material {verb} a case 2 merge")
+    out.extend(notes.get("bad_names", []))
+    out.extend(notes.get("rotation", []))
+    if opt.case == 2:
+        ci, cj = facts.contact_pairs()  # the touching pairs (i < j): a loop over all pairs took seconds
+        unknown = _tri_codes(facts.moves, ci, cj) < 0
+        pairs = list(zip(ci[unknown].tolist(), cj[unknown].tolist(), strict=True))
+        if pairs:
+            verb = "forbids" if opt.unknown_motion == "block" else "permits"
+            listed = ", ".join(f"{names[i]}/{names[j]}" for i, j in pairs)
+            out.append(f"relative motion unknown for touching pair(s) {listed}: unknown motion {verb} a case 2 merge")
+    return out
+
+
+def _tri_codes(a: TriState | np.ndarray, i: np.ndarray | int, j: np.ndarray | int) -> np.ndarray:
+    """The int8 codes (1 / 0 / -1) of a tri-state table at pairs (i, j)."""
+    if isinstance(a, TriState):
+        return a.codes[i, j]
+    vals = np.atleast_1d(np.asarray(a, dtype=object)[i, j])  # facts made by hand: object arrays
+    return np.array([-1 if x is None else int(bool(x)) for x in vals], dtype=np.int8)
 
 
 def part_link(
@@ -333,6 +431,93 @@ def link_matrix(facts: PairFacts, options: DfaOptions, compat: np.ndarray | None
     ok = link_ok(facts, options) if compat is None else compat & np.asarray(facts.contact, dtype=bool)
     up = np.triu(ok, 1)  # part_link(i, j) for i < j, mirrored
     return up | up.T
+
+
+class SparseLink:
+    """The link matrix of :func:`link_matrix` kept as each part's linked neighbours: ``l[i, j]``
+    reads one cell, :meth:`neighbours` a row (ascending). The link is sparse in contact (a
+    part touches a few others); the (n, n) matrix took 0.5 s a case at 8,000 parts."""
+
+    __slots__ = ("n", "rows", "_sorted")
+
+    def __init__(self, n: int, i: np.ndarray, j: np.ndarray) -> None:
+        self.n = n
+        rows: dict[int, set[int]] = {}
+        for a, b in zip(i.tolist(), j.tolist(), strict=True):
+            rows.setdefault(a, set()).add(b)
+            rows.setdefault(b, set()).add(a)
+        self.rows = rows
+        self._sorted: dict[int, list[int]] = {}
+
+    def __getitem__(self, ij: tuple[int, int]) -> bool:
+        r = self.rows.get(ij[0])
+        return r is not None and ij[1] in r
+
+    def neighbours(self, i: int) -> list[int]:
+        got = self._sorted.get(i)
+        if got is None:
+            got = self._sorted[i] = sorted(self.rows.get(i, ()))
+        return got
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.n, self.n)
+
+    def toarray(self) -> np.ndarray:
+        out = np.zeros((self.n, self.n), dtype=bool)
+        for a, r in self.rows.items():
+            out[a, list(r)] = True
+        return out
+
+
+class PairCompat:
+    """:func:`link_ok` without the contact test, one cell at a time (``c[i, j]``): the pairs that
+    may share a merged part, which the chains grouping asks of each member; no (n, n) pass."""
+
+    __slots__ = ("excl", "facts", "options")
+
+    def __init__(self, facts: PairFacts, options: DfaOptions) -> None:
+        self.facts, self.options = facts, options
+        self.excl = _excluded(facts, options)
+
+    def __getitem__(self, ij: tuple[int, int]) -> bool:
+        i, j = int(ij[0]), int(ij[1])
+        if i == j or self.excl[i] or self.excl[j]:
+            return False
+        if self.options.case == 2:
+            return bool(_case2_ok(self.facts, self.options, i, j)[0])
+        return True
+
+
+def _excluded(facts: PairFacts, options: DfaOptions) -> np.ndarray:
+    """Parts that merge with nothing: the base, and fasteners unless ``merge_fasteners``."""
+    return np.array([(facts.base is not None and k == facts.base)
+                     or (facts.kinds[k] == "fastener" and not options.merge_fasteners) for k in range(facts.n)],
+                    dtype=bool)
+
+
+def _case2_ok(facts: PairFacts, options: DfaOptions, i, j) -> np.ndarray:
+    """Case 2's material and motion tests at pairs (i, j), as :func:`link_ok` makes them."""
+    sm, mv = _tri_codes(facts.same_material, i, j), _tri_codes(facts.moves, i, j)
+    ok = (np.atleast_1d(sm) != 0) & (np.atleast_1d(mv) != 1)
+    if options.unknown_material == "block":
+        ok &= np.atleast_1d(sm) != -1
+    if options.unknown_motion == "block":
+        ok &= np.atleast_1d(mv) != -1
+    return ok
+
+
+def merge_links(facts: PairFacts, options: DfaOptions) -> tuple[SparseLink, PairCompat]:
+    """The link (:func:`link_matrix`'s cells, as a :class:`SparseLink`) and the compatibility
+    (:func:`link_ok` without contact, as a :class:`PairCompat`) of ``facts`` under ``options``,
+    tested over the touching pairs only (:meth:`PairFacts.contact_pairs`, computed once per
+    facts and shared by the cases)."""
+    ci, cj = facts.contact_pairs()
+    excl = _excluded(facts, options)
+    ok = ~excl[ci] & ~excl[cj]
+    if options.case == 2 and len(ci):
+        ok &= _case2_ok(facts, options, ci, cj)
+    return SparseLink(facts.n, ci[ok], cj[ok]), PairCompat(facts, options)
 
 
 def link_for(model: Model, options: DfaOptions | None = None) -> np.ndarray:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import PlanningError
-from ..merge_rule import DfaOptions, PairFacts, link_matrix, link_ok, pair_facts, part_link
+from ..merge_rule import DfaOptions, PairFacts, merge_links, pair_facts, part_link
 from ..model import Model, parse_direction
 
 NONE = -1  # no direction / no part
@@ -215,9 +215,21 @@ def levels_step_cost(link: np.ndarray, prev_part: int, prev_dir: int, part: int,
 
 
 # ------------------------------------------------------------------ grouping core
-def _compat(facts: PairFacts, options: DfaOptions) -> np.ndarray:
-    """(n, n) bool: pairs that may share a merged part, contact aside (chains check every member)."""
-    return link_ok(facts, options, require_contact=False)
+def _facts_for(model: Model, opt: DfaOptions, facts: PairFacts | None) -> PairFacts:
+    """The pair facts under ``opt``: the caller's (built once per model and shared by the cases
+    and the part count), with ``opt``'s assumptions, else built here."""
+    if facts is None:
+        return pair_facts(model, opt)
+    if facts.tables_of is not None and facts.tables_of != (opt.infer_rotation, opt.tolerances):
+        return pair_facts(model, opt)  # other motion facts: these tables do not apply
+    return facts.for_options(opt)
+
+
+def _neighbours(link, i: int) -> list[int]:
+    """Parts linked to ``i``, ascending (a :class:`.SparseLink`'s row, or a dense matrix's)."""
+    if hasattr(link, "neighbours"):
+        return link.neighbours(i)
+    return np.flatnonzero(link[i]).tolist()
 
 
 def _step(group: tuple[int, ...], prev: int, prev_dir: int, part: int, d: int,
@@ -251,6 +263,7 @@ def reduce_levels(
     *,
     options: DfaOptions | None = None,
     problem=None,
+    facts: PairFacts | None = None,
 ) -> LevelReduction:
     """Merge parts along ``sequence`` (seed 001 Fig. 3) and count its levels.
 
@@ -260,6 +273,8 @@ def reduce_levels(
         numbers; None lets the model's blocking choose (most merges, then
         fewest direction changes)
     case : 1 or 2 (overrides ``options.case``)
+    problem, facts : the model's Problem and :func:`.pair_facts` when the caller has them (the
+        facts of any case: their assumptions are restated for this one), else built here
     """
     opt = options or DfaOptions()
     if case is not None:
@@ -269,9 +284,8 @@ def reduce_levels(
         from ..planner import Problem
 
         problem = Problem.from_model(model)
-    facts = pair_facts(model, opt)
-    compat = _compat(facts, opt)
-    link = link_matrix(facts, opt, compat)
+    facts = _facts_for(model, opt, facts)
+    link, compat = merge_links(facts, opt)
     dir_opts, bad = _dir_options(problem, seq)
     if directions is not None:
         given = parse_directions(model, directions, len(seq))
@@ -417,6 +431,10 @@ class FewestLevels:
     optimal: bool
     states: int
     message: str = ""
+    # seconds from the search's stop to the answer (the greedy completion and the build), and
+    # whether the budget cut the search: what dfa_report scales its reserves by
+    finish_s: float = field(default=0.0, repr=False, compare=False)
+    hurried: bool = field(default=False, repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -428,8 +446,9 @@ class FewestLevels:
 
 
 # seconds per part kept back from a fewest-levels budget for the greedy completion and the
-# answer's build (measured at 8,000 parts on a loaded 2-core machine: 0.6 + 0.2 s)
-FINISH_S_PER_PART = 1e-4
+# answer's build (measured at 8,000 parts, the link sparse: 0.15-0.25 s on the shared 2-core
+# machine; dfa_report scales it by what the first case's took)
+FINISH_S_PER_PART = 4e-5
 
 
 def _greedy_finish(problem, key: tuple, score: tuple, link: np.ndarray, compat: np.ndarray, opt: DfaOptions,
@@ -458,7 +477,7 @@ def _greedy_finish(problem, key: tuple, score: tuple, link: np.ndarray, compat: 
         last = grp[-1] if grp else NONE
         pick = None
         if last != NONE and ld != NONE:
-            for i in np.flatnonzero(link[last]).tolist():
+            for i in _neighbours(link, last):
                 if ld in moves.get(i, ()):
                     pick = (i, ld)
                     break
@@ -497,6 +516,8 @@ def fewest_levels(
     beam_width: int = 1_000,
     budget_s: float | None = None,
     deadline: float | None = None,
+    facts: PairFacts | None = None,
+    finish_s: float | None = None,
 ) -> FewestLevels:
     """Search all feasible sequences for the fewest levels after merging (seed 001 section 4).
 
@@ -509,8 +530,11 @@ def fewest_levels(
     the answer is then not proven optimal, and on a model with dead ends the greedy
     completion may fail (a PlanningError that says so, never a claim of infeasibility).
     ``deadline`` (a ``time.perf_counter()`` value) overrides the end ``budget_s`` gives (the
-    report's shared budget); either way the search stops :data:`FINISH_S_PER_PART` times n
-    seconds before it, the time the greedy completion and the answer's build take.
+    report's shared budget); either way the search stops ``finish_s`` seconds before it
+    (default :data:`FINISH_S_PER_PART` times n), the time the greedy completion and the
+    answer's build take.
+    ``problem``, ``facts``: the model's Problem and pair facts when the caller has them (as
+    :func:`reduce_levels`), else built here.
     """
     import time
 
@@ -519,7 +543,7 @@ def fewest_levels(
     if deadline is None and budget_s is not None:
         deadline = time.perf_counter() + budget_s
     if deadline is not None:
-        deadline -= FINISH_S_PER_PART * model.n
+        deadline -= FINISH_S_PER_PART * model.n if finish_s is None else finish_s
     hurry = False
     from ..errors import InfeasibleError
 
@@ -528,9 +552,8 @@ def fewest_levels(
         from ..planner import Problem
 
         problem = Problem.from_model(model)
-    facts = pair_facts(model, opt)
-    compat = _compat(facts, opt)
-    link = link_matrix(facts, opt, compat)
+    facts = _facts_for(model, opt, facts)
+    link, compat = merge_links(facts, opt)
     n = model.n
     alive = _Completable(problem)
     # state: (mask, last dir, open group) -> ((-merges, dc), back key, part, dir, merged); the
@@ -583,6 +606,7 @@ def fewest_levels(
         if hurry:
             break
     full = (1 << n) - 1
+    t_stop = time.perf_counter()
     if hurry and not any(k[0] == full for k in layer):
         top = min(layer, key=lambda s: layer[s][0])
         layer = _greedy_finish(problem, top, layer[top][0], link, compat, opt, history)
@@ -608,4 +632,5 @@ def fewest_levels(
     if hurry:
         msg = (f"time budget of {budget_s:g} s spent: beam search (width {beam_width}) then a greedy "
                "completion: not proven optimal")
-    return FewestLevels(best=best, optimal=exact, states=expanded, message=msg)
+    return FewestLevels(best=best, optimal=exact, states=expanded, message=msg,
+                        finish_s=time.perf_counter() - t_stop, hurried=hurry)

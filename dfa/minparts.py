@@ -138,6 +138,9 @@ def minimum_parts(
     total_time_s: float | None = None,
     problem_options=None,
     max_states: int = 200_000,
+    problem=None,
+    facts=None,
+    deadline: float | None = None,
 ) -> PartCountReport:
     """Answer the three questions per part in assembly order; the theoretical minimum count.
 
@@ -147,13 +150,22 @@ def minimum_parts(
         None takes the model's task or tool times
     max_states : placed sets the question-3 search may visit per pair before
         answering "unknown" (counted as yes, and reported)
+    problem, facts : the model's Problem and :func:`.pair_facts` when the caller has them
+        (``dfa_report``: built once for the levels); the problem is used when it was built
+        with the assemblability options (``problem_options``, resolved), else one is built
+    deadline : a ``time.perf_counter()`` value: past it, question 3 (a search over a merged
+        design per pair) is no longer asked; its answer is "unknown", counted as yes and
+        reported, as when ``max_states`` runs out
     """
+    import time
+
     from ..planner import Problem
     from .levels import parse_sequence
 
     opt = options or DfaOptions()
     problem_options = assemblability_options(problem_options)
-    problem = Problem.from_model(model, problem_options)
+    if problem is None or problem.model is not model or problem.options != problem_options.resolved(model):
+        problem = Problem.from_model(model, problem_options)
     assumptions: list[str] = []
     if sequence is None:
         ok, seq = any_feasible(problem, max_states=max_states)
@@ -164,8 +176,12 @@ def minimum_parts(
             assumptions.append("assembly order: first feasible sequence by depth-first search")
     else:
         seq = parse_sequence(model, sequence)
-    facts = pair_facts(model, opt)
+    if facts is None or facts.tables_of not in (None, (opt.infer_rotation, opt.tolerances)):
+        facts = pair_facts(model, opt)
+    else:
+        facts = facts.for_options(opt)
     assumptions.extend(facts.assumptions)
+    late: list[str] = []  # parts whose question 3 the deadline left unasked
     names = model.names
     pos = {q: k for k, q in enumerate(seq)}
     verdicts: list[PartVerdict] = []
@@ -188,6 +204,9 @@ def minimum_parts(
             if part.kind == "fastener" and override is not True:
                 separate = None  # the verdict is elimination whatever the answer: not worth a search
             else:
+                if key not in feasible_cache and deadline is not None and time.perf_counter() > deadline:
+                    feasible_cache[key] = None
+                    late.append(names[p])
                 if key not in feasible_cache:
                     merged = merge_model(model, [[q, p]])
                     feasible_cache[key] = any_feasible(Problem.from_model(merged, problem_options),
@@ -223,6 +242,10 @@ def minimum_parts(
                 and not best.eliminate and touching:
             assumptions.append(f"{names[p]}: an unknown answer counts as yes (kept as essential)")
         verdicts.append(best)
+    if late:
+        assumptions.append(f"time budget spent: question 3 not asked for {len(set(late))} part(s) "
+                           f"({', '.join(sorted(set(late))[:10])}{', ...' if len(set(late)) > 10 else ''}): "
+                           "unknown, counted as yes")
     n_min = sum(1 for v in verdicts if v.essential)
     if total_time_s is not None:
         t, src = float(total_time_s), "given"

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..merge_rule import DfaOptions
+from ..merge_rule import DfaOptions, pair_facts
 from ..model import Model
-from .levels import FewestLevels, LevelReduction, fewest_levels, reduce_levels
+from .levels import FINISH_S_PER_PART, FewestLevels, LevelReduction, fewest_levels, reduce_levels
 from .minparts import PartCountReport, minimum_parts
 
 
@@ -65,8 +65,9 @@ def load_design(path: str | Path, extract_options=None, progress=None):
 
 
 # seconds per part kept back from the report's budget for the minimum part count after the
-# searches (measured at 8,000 parts on a loaded 2-core machine: about 1 s)
-REPORT_S_PER_PART = 1.2e-4
+# searches and the command's output (measured at 8,000 parts with the Problem and the pair
+# facts shared: 0.15-0.2 s, and 0.1-0.15 s for the JSON; scaled like the searches' reserve)
+REPORT_S_PER_PART = 5e-5
 
 
 def dfa_report(
@@ -97,7 +98,14 @@ def dfa_report(
 
     started = time.perf_counter() if started is None else started
     opt = options or DfaOptions()
+    # built once and shared by the cases and the part count: the Problem, the pair facts (their
+    # tables and touching pairs; each case restates its assumptions over them)
     problem = Problem.from_model(model)
+    facts = pair_facts(model, opt)
+    end = None if budget_s is None else started + budget_s
+    # the reserves after the searches are measured at 8,000 parts; a first case whose greedy
+    # completion took longer than its reserve (a loaded machine) scales the later ones
+    slow = 1.0
     rep = DfaReport(model.name, model.n, list(cases), opt)
     for c in cases:
         copt = DfaOptions(**{**opt.__dict__, "case": c})
@@ -105,25 +113,29 @@ def dfa_report(
             rep.sequences[c] = [
                 reduce_levels(
                     model, s, directions[k] if directions and k < len(directions) else None,
-                    options=copt, problem=problem,
+                    options=copt, problem=problem, facts=facts,
                 )
                 for k, s in enumerate(sequences)
             ]
         else:
             deadline = None
-            if budget_s is not None:
-                end = started + budget_s - REPORT_S_PER_PART * model.n
+            if end is not None:
+                stop = end - slow * REPORT_S_PER_PART * model.n
                 now = time.perf_counter()
-                deadline = now + (end - now) / (len(cases) - len(rep.fewest))
-            rep.fewest[c] = fewest_levels(model, copt, problem=problem,
-                                          budget_s=None if budget_s is None else budget_s / len(cases),
-                                          deadline=deadline)
+                deadline = now + (stop - now) / (len(cases) - len(rep.fewest))
+            reserve = slow * FINISH_S_PER_PART * model.n
+            f = rep.fewest[c] = fewest_levels(model, copt, problem=problem, facts=facts,
+                                              budget_s=None if budget_s is None else budget_s / len(cases),
+                                              deadline=deadline, finish_s=reserve)
+            if f.hurried and reserve > 0:
+                slow = max(slow, f.finish_s / reserve)
     first = sequences[0] if sequences else None
     first_red = rep.sequences[cases[0]][0] if sequences else None
     if first is None and rep.fewest:
         first_red = next(iter(rep.fewest.values())).best
         first = None if first_red is None else first_red.sequence
-    rep.parts = minimum_parts(model, first, options=opt)
+    rep.parts = minimum_parts(model, first, options=opt, problem=problem, facts=facts,
+                              deadline=None if end is None else end - slow * REPORT_S_PER_PART * model.n / 2)
     if assembly is not None and first_red is not None:
         from .times import design_times, meshes_of
 
