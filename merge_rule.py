@@ -146,6 +146,7 @@ class PairFacts:
     tables_of: tuple | None = field(default=None, repr=False, compare=False)
     notes: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
     _upper: tuple[np.ndarray, np.ndarray] | None = field(default=None, init=False, repr=False, compare=False)
+    _rows: dict[int, list[int]] | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -158,7 +159,17 @@ class PairFacts:
             i, j = true_pairs(self.contact)
             up = i < j
             self._upper = (i[up], j[up])
+            rows: dict[int, list[int]] = {}
+            for a, b in zip(i.tolist(), j.tolist(), strict=True):
+                rows.setdefault(a, []).append(b)
+            self._rows = rows
         return self._upper
+
+    def touching(self, i: int) -> list[int]:
+        """The parts ``contact[i]`` names, ascending (``np.flatnonzero(contact[i])``)."""
+        if self._rows is None:
+            self.contact_pairs()
+        return self._rows.get(i, [])
 
     def for_options(self, options: DfaOptions) -> PairFacts:
         """These facts with the assumptions ``options`` states (its case and unknown policies),
@@ -167,7 +178,7 @@ class PairFacts:
         if self.tables_of is not None and self.tables_of != (options.infer_rotation, options.tolerances):
             raise ValueError("for_options: these facts were built with another infer_rotation / tolerances")
         out = replace(self, assumptions=_assumptions(self, options))
-        out._upper = self._upper
+        out._upper, out._rows = self._upper, self._rows
         return out
 
 
@@ -264,16 +275,14 @@ def pair_facts(model: Model, options: DfaOptions | None = None) -> PairFacts:
     mats = [p.material for p in model.parts]
     same = TriState.unknown(n)
     known = np.array([m is not None for m in mats], dtype=bool)
-    if known.any():
-        same = TriState(np.full((n, n), -1, dtype=np.int8))  # in numpy: a Python loop over the pairs took minutes at 8,000 parts
+    if known.any():  # in numpy: a Python loop over the pairs took minutes at 8,000 parts
         code: dict[str, int] = {}
         codes = np.array([-1 if m is None else code.setdefault(m, len(code)) for m in mats])
-        eq = codes[:, None] == codes[None, :]
-        eq &= known[:, None]
-        eq &= known[None, :]
-        same.codes[known] = 0
+        # 1 where the materials match, 0 where not (one (n, n) compare, read as int8), then -1
+        # on the rows and columns of the parts of unknown material
+        same = TriState((codes[:, None] == codes[None, :]).view(np.int8))
+        same.codes[~known, :] = -1
         same.codes[:, ~known] = -1
-        same.codes[eq] = 1
 
     declared: list[set[str] | None] = []
     for p in model.parts:

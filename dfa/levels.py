@@ -452,7 +452,7 @@ FINISH_S_PER_PART = 4e-5
 
 
 def _greedy_finish(problem, key: tuple, score: tuple, link: np.ndarray, compat: np.ndarray, opt: DfaOptions,
-                   history: list[dict]) -> dict | None:
+                   history: list[dict], memo: dict | None = None) -> dict | None:
     """Complete the state ``key`` one part at a time, greedily: a part that merges with the last
     (a linked neighbour along the direction in hand), else one along that direction, else the
     first that can go; each step appended to ``history`` (for the back pointers). The parts that
@@ -465,11 +465,15 @@ def _greedy_finish(problem, key: tuple, score: tuple, link: np.ndarray, compat: 
     full = (1 << n) - 1
     mask, ld, grp = key
     moves = dict(problem.feasible_moves(mask))
-    dep = [0] * n  # dep[j]: parts whose feasibility may change once j is placed
-    if not problem.aux:
-        for i in range(n):
-            for j in bits(problem.related_mask(i)):
-                dep[j] |= 1 << i
+    dep = None if memo is None or memo.get("problem") is not problem else memo.get("dep")
+    if dep is None:
+        dep = [0] * n  # dep[j]: parts whose feasibility may change once j is placed
+        if not problem.aux:
+            for i in range(n):
+                for j in bits(problem.related_mask(i)):
+                    dep[j] |= 1 << i
+        if memo is not None:  # the problem's alone: the next case's completion reuses it
+            memo.update(problem=problem, dep=dep)
     entry = None
     while mask != full:
         if not moves:
@@ -518,6 +522,7 @@ def fewest_levels(
     deadline: float | None = None,
     facts: PairFacts | None = None,
     finish_s: float | None = None,
+    memo: dict | None = None,
 ) -> FewestLevels:
     """Search all feasible sequences for the fewest levels after merging (seed 001 section 4).
 
@@ -534,7 +539,8 @@ def fewest_levels(
     (default :data:`FINISH_S_PER_PART` times n), the time the greedy completion and the
     answer's build take.
     ``problem``, ``facts``: the model's Problem and pair facts when the caller has them (as
-    :func:`reduce_levels`), else built here.
+    :func:`reduce_levels`), else built here; ``memo``: a dict the caller keeps between the cases
+    of one problem (the greedy completion's dependency masks, built once).
     """
     import time
 
@@ -609,7 +615,7 @@ def fewest_levels(
     t_stop = time.perf_counter()
     if hurry and not any(k[0] == full for k in layer):
         top = min(layer, key=lambda s: layer[s][0])
-        layer = _greedy_finish(problem, top, layer[top][0], link, compat, opt, history)
+        layer = _greedy_finish(problem, top, layer[top][0], link, compat, opt, history, memo)
         if layer is None:
             raise PlanningError(f"{model.name or 'model'}: the fewest-levels search ran out of its "
                                 f"{budget_s:g} s budget and its greedy completion met a dead end; "

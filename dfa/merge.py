@@ -157,11 +157,12 @@ def merge_model(model: Model, groups: Sequence[Sequence[int | str]]) -> Model:
         if a is None:
             return None
         out = np.zeros((m, m), dtype=a.dtype)
-        for i in range(n):
-            for j in range(n):
-                ni, nj = to_new[i], to_new[j]
-                if ni != nj and a[i, j] > out[ni, nj]:
-                    out[ni, nj] = a[i, j]
+        # the largest grade of the members' pairs (only grades above 0 can raise a cell; a
+        # loop over the n^2 pairs was a minute at 8,000 parts)
+        ii, jj = np.nonzero(np.asarray(a) > 0)
+        ni, nj = to_new[ii], to_new[jj]
+        keep = ni != nj
+        np.maximum.at(out, (ni[keep], nj[keep]), np.asarray(a)[ii[keep], jj[keep]])
         return out
 
     blocks = None
@@ -240,23 +241,33 @@ def merge_model(model: Model, groups: Sequence[Sequence[int | str]]) -> Model:
     return out
 
 
-def _greedy_disassembly(problem) -> list[int] | None:
+class _Late(Exception):
+    """The deadline passed before the answer was found."""
+
+
+def _greedy_disassembly(problem, deadline: float | None = None) -> list[int] | None:
     """A feasible sequence by greedy disassembly, or None when greedy gets stuck.
 
     Remove, while possible, a part that could have gone in last: no remaining
     part needs it before itself and it can be inserted into the others. When
     every predicate is monotone (fewer parts present never makes a removal
     impossible: blocking, precedence, tool access, grasp), getting stuck proves
-    that no sequence exists; otherwise it proves nothing.
+    that no sequence exists; otherwise it proves nothing. Raises :class:`_Late`
+    once ``deadline`` (a ``time.perf_counter()`` value) has passed.
     """
+    import time
+
+    from ..planner.problem import bits
+
     remaining = problem.full
     order: list[int] = []
     needed_by = [0] * problem.n  # parts that must come after i (i in their precedence mask)
-    for i in range(problem.n):
-        for j in range(problem.n):
-            if problem.pred_mask[i] >> j & 1:
-                needed_by[j] |= 1 << i
+    for i in range(problem.n):  # over the set bits (a loop over the n^2 pairs: 30 s at 8,000 parts)
+        for j in bits(problem.pred_mask[i]):
+            needed_by[j] |= 1 << i
     while remaining:
+        if deadline is not None and time.perf_counter() > deadline:
+            raise _Late
         progressed = False
         for p in range(problem.n):
             if not remaining >> p & 1:
@@ -297,15 +308,20 @@ def assemblability_options(given=None):
     return ProblemOptions(require_liaison=False, require_stability=False, require_fastener_order=False)
 
 
-def any_feasible(problem, max_states: int = 1_000_000) -> tuple[bool | None, list[int]]:
+def any_feasible(problem, max_states: int = 1_000_000,
+                 deadline: float | None = None) -> tuple[bool | None, list[int]]:
     """Whether some sequence assembles everything: (answer, a witness sequence).
 
     Greedy disassembly first (exact and fast when every predicate is
     monotone); otherwise the planner's backtracking disassembly
     (:func:`asmplan.planner.greedy.disassemble`), None when it visited
-    ``max_states`` nodes without an answer.
+    ``max_states`` nodes without an answer, or when ``deadline`` (a
+    ``time.perf_counter()`` value) passed first.
     """
-    seq = _greedy_disassembly(problem)
+    try:
+        seq = _greedy_disassembly(problem, deadline)
+    except _Late:
+        return None, []
     if seq is not None and problem.is_feasible(seq):
         return True, seq
     if seq is None and _monotone(problem):
@@ -315,7 +331,7 @@ def any_feasible(problem, max_states: int = 1_000_000) -> tuple[bool | None, lis
     # where liaison and support break monotony (the extracted gearbox: minutes before)
     from ..planner.greedy import disassemble
 
-    out = disassemble(problem, max_nodes=max_states)
+    out = disassemble(problem, max_nodes=max_states, deadline=deadline)
     if out.sequence is not None and problem.is_feasible(out.sequence):
         return True, list(out.sequence)
     return (False if out.complete else None), []

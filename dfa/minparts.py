@@ -28,13 +28,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from ..merge_rule import DfaOptions, pair_facts
 from ..model import Model
 from .merge import any_feasible, assemblability_options, merge_model
 
 IDEAL_PART_TIME_S = 3.0  # Boothroyd-Dewhurst: ideal time to handle and insert one part
+
+# seconds per part one question 3 takes at least (the merged model, its Problem and a greedy
+# disassembly: 0.75 s at 8,000 parts); under a deadline it is asked only when that much is left
+PAIR_S_PER_PART = 1e-4
 
 
 @dataclass
@@ -153,9 +155,10 @@ def minimum_parts(
     problem, facts : the model's Problem and :func:`.pair_facts` when the caller has them
         (``dfa_report``: built once for the levels); the problem is used when it was built
         with the assemblability options (``problem_options``, resolved), else one is built
-    deadline : a ``time.perf_counter()`` value: past it, question 3 (a search over a merged
-        design per pair) is no longer asked; its answer is "unknown", counted as yes and
-        reported, as when ``max_states`` runs out
+    deadline : a ``time.perf_counter()`` value: question 3 (a search over a merged design per
+        pair) is asked only while the longest one so far (at first :data:`PAIR_S_PER_PART`
+        times n) still fits before it, and a search stops at it; the answer is then
+        "unknown", counted as yes and reported, as when ``max_states`` runs out
     """
     import time
 
@@ -182,6 +185,7 @@ def minimum_parts(
         facts = facts.for_options(opt)
     assumptions.extend(facts.assumptions)
     late: list[str] = []  # parts whose question 3 the deadline left unasked
+    pair_s = PAIR_S_PER_PART * model.n  # one question 3 (merge, build, search): the longest seen
     names = model.names
     pos = {q: k for k, q in enumerate(seq)}
     verdicts: list[PartVerdict] = []
@@ -194,7 +198,7 @@ def minimum_parts(
             continue
         # the assembled parts touching p, in assembly order (from p's contact row: a scan of
         # the whole prefix per part was quadratic, 9 s at 8,000 parts)
-        touching = sorted((q for q in np.flatnonzero(facts.contact[p]).tolist() if pos.get(q, k) < k), key=pos.__getitem__)
+        touching = sorted((q for q in facts.touching(p) if pos.get(q, k) < k), key=pos.__getitem__)
         best: PartVerdict | None = None
         for q in touching:
             moves = facts.moves[p, q]
@@ -204,14 +208,19 @@ def minimum_parts(
             if part.kind == "fastener" and override is not True:
                 separate = None  # the verdict is elimination whatever the answer: not worth a search
             else:
-                if key not in feasible_cache and deadline is not None and time.perf_counter() > deadline:
-                    feasible_cache[key] = None
-                    late.append(names[p])
-                if key not in feasible_cache:
-                    merged = merge_model(model, [[q, p]])
-                    feasible_cache[key] = any_feasible(Problem.from_model(merged, problem_options),
-                                                       max_states=max_states)[0]
-                fz = feasible_cache[key]
+                if key not in feasible_cache and deadline is not None and time.perf_counter() + pair_s > deadline:
+                    late.append(names[p])  # no time left for one more merged design's search
+                    fz = None
+                else:
+                    if key not in feasible_cache:
+                        t_pair = time.perf_counter()
+                        merged = merge_model(model, [[q, p]])
+                        feasible_cache[key] = ans = any_feasible(Problem.from_model(merged, problem_options),
+                                                                 max_states=max_states, deadline=deadline)[0]
+                        if ans is None and deadline is not None and time.perf_counter() > deadline:
+                            late.append(names[p])
+                        pair_s = max(pair_s, time.perf_counter() - t_pair)
+                    fz = feasible_cache[key]
                 separate = None if fz is None else not fz
             answers = (moves, material, separate)
             v = PartVerdict(names[p], any(a is not False for a in answers), moves, material, separate,

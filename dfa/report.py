@@ -67,7 +67,7 @@ def load_design(path: str | Path, extract_options=None, progress=None):
 # seconds per part kept back from the report's budget for the minimum part count after the
 # searches and the command's output (measured at 8,000 parts with the Problem and the pair
 # facts shared: 0.15-0.2 s, and 0.1-0.15 s for the JSON; scaled like the searches' reserve)
-REPORT_S_PER_PART = 5e-5
+REPORT_S_PER_PART = 6e-5
 
 
 def dfa_report(
@@ -106,6 +106,7 @@ def dfa_report(
     # the reserves after the searches are measured at 8,000 parts; a first case whose greedy
     # completion took longer than its reserve (a loaded machine) scales the later ones
     slow = 1.0
+    memo: dict = {}  # what the cases' searches share beyond the problem (see fewest_levels)
     rep = DfaReport(model.name, model.n, list(cases), opt)
     for c in cases:
         copt = DfaOptions(**{**opt.__dict__, "case": c})
@@ -126,7 +127,7 @@ def dfa_report(
             reserve = slow * FINISH_S_PER_PART * model.n
             f = rep.fewest[c] = fewest_levels(model, copt, problem=problem, facts=facts,
                                               budget_s=None if budget_s is None else budget_s / len(cases),
-                                              deadline=deadline, finish_s=reserve)
+                                              deadline=deadline, finish_s=reserve, memo=memo)
             if f.hurried and reserve > 0:
                 slow = max(slow, f.finish_s / reserve)
     first = sequences[0] if sequences else None
