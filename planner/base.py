@@ -15,7 +15,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -44,11 +44,11 @@ class Budget:
     started: float | None = None
 
 
-# Time kept back per part, under a budget that counts from ``Budget.started``, for what follows
-# the search: the answer's full evaluation, its plan (``to_plan``), the support notes and the
-# write (measured on bench/budgets.py's typed-in models: about 0.12 ms a part on a loaded
-# 2-core machine; 0.96 s at 8,000 parts, 0.01 s at 50)
-FINISH_S_PER_PART = 1.5e-4
+# Time kept back per part, under a time budget, for what follows the search: the answer's full
+# evaluation, its plan (``to_plan``), the support notes and the write (measured on
+# bench/budgets.py's typed-in models: 0.35 s at 8,000 parts and 0.08 s at 1,500 on the shared
+# 2-core machine, about twice that under load; 0.8 s at 8,000 parts, 0.005 s at 50)
+FINISH_S_PER_PART = 1e-4
 
 
 # What a planner other than the greedy spends before it can search, per part (its scorer,
@@ -270,24 +270,28 @@ def solve(
     raises :class:`InfeasibleError` with that proof as its ``diagnosis``
     at once, instead of searching.
 
-    When ``budget.started`` is set, ``budget.time_s`` counts from then: the planner gets what is
-    left after the set-up (the Problem build, the infeasibility check) less
-    :func:`finish_reserve`; when too little is left for the planner's own set-up
+    ``budget.time_s`` counts from ``budget.started`` when it is set (the caller's start: the
+    CLI's is after the file's load, so the Problem build is inside), else from this call:
+    either way the planner gets what is left after the set-up (the Problem build, the
+    infeasibility check) less :func:`finish_reserve` (the answer's evaluation and
+    ``to_plan``); when too little is left for the planner's own set-up
     (:data:`SETUP_S_PER_PART`) and a search, the answer is the greedy disassembly
     (hurried, the best plan there is time for), not searched further and not proven
-    (:func:`out_of_time`).
+    (:func:`out_of_time`). A time budget must be finite and above 0 (OptionError).
     """
+    entered = time.perf_counter()
+    budget = budget or Budget()
+    check_budget(budget)
     cls = get_planner(planner)
     inst = cls(**dict(params or {}))
     check_feasible(problem)
     rng = np.random.default_rng(seed)
-    budget = budget or Budget()
-    if budget.time_s is not None and budget.started is not None:
-        spent = time.perf_counter() - budget.started
+    if budget.time_s is not None:
+        spent = time.perf_counter() - (entered if budget.started is None else budget.started)
         left = budget.time_s - spent - finish_reserve(problem)
         need = MIN_SEARCH_SHARE * budget.time_s + (0.0 if planner == "greedy" else SETUP_S_PER_PART * problem.n)
         if left < need:
-            result = out_of_time(problem, objective, planner, budget.time_s, spent)
+            result = out_of_time(problem, objective, planner, budget.time_s, spent, left)
             result.seed = seed
             result.params = dict(inst.params)
             return result
@@ -304,15 +308,27 @@ def solve(
 MIN_SEARCH_SHARE = 0.05
 
 
-def out_of_time(problem: Problem, objective: Objective, planner: str, budget_s: float, spent: float) -> Result:
-    """The budget left no time to search: the greedy disassembly, ranked until the deadline would
-    pass and unranked after it (on a monotone problem: never stuck), with no bound (there was no
-    time to compute one) and ``optimal`` None (not proven)."""
+def check_budget(budget: Budget) -> None:
+    """OptionError unless the budget's time is usable: finite and above 0 (a NaN time hung the
+    GA; an infinite one never ends), and a finite start."""
+    t = budget.time_s
+    if t is not None and not (isinstance(t, (int, float, np.floating, np.integer)) and math.isfinite(t) and t > 0):
+        raise OptionError(f"time budget must be a finite number of seconds above 0, got {t!r}")
+    if budget.started is not None and not math.isfinite(budget.started):
+        raise OptionError(f"budget start must be a time.perf_counter() value, got {budget.started!r}")
+
+
+def out_of_time(problem: Problem, objective: Objective, planner: str, budget_s: float, spent: float,
+                left: float | None = None) -> Result:
+    """The budget left no time to search: the greedy disassembly in what is ``left`` (at least
+    2 % of the budget), ranked until the deadline would pass and unranked after it (on a
+    monotone problem: never stuck), with no bound (there was no time to compute one) and
+    ``optimal`` None (not proven)."""
     from .greedy import GreedyPlanner
 
     t0 = time.perf_counter()
-    r = GreedyPlanner(bound=False).solve(problem, objective, Budget(time_s=max(0.05 * budget_s, 1e-3)),
-                                         np.random.default_rng(0))
+    own = max(0.05 * budget_s if left is None else left, 0.02 * budget_s, 1e-3)
+    r = GreedyPlanner(bound=False).solve(problem, objective, Budget(time_s=own), np.random.default_rng(0))
     r.planner = planner
     r.optimal = None
     r.lower_bound = r.gap = None
@@ -348,8 +364,12 @@ def plan_model(
     problem: Problem | None = None,
 ) -> tuple[Result, Plan]:
     """Model in, plan out: build the problem (unless given), solve it, and make the plan file
-    object. A budget with ``started`` set counts the build (see :func:`solve`)."""
+    object. The time budget counts from ``budget.started`` when set, else from this call: the
+    build is inside it (see :func:`solve`)."""
     objective = objective or Objective()
+    if budget is not None and budget.time_s is not None and budget.started is None:
+        check_budget(budget)
+        budget = replace(budget, started=time.perf_counter())
     if problem is None:
         problem = Problem.from_model(model, options)
     result = solve(problem, objective, planner, budget, seed, params)
