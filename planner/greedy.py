@@ -147,6 +147,14 @@ def _strands(t: _Tables, rest: int, part: int) -> bool:
 #: share of the time budget after which a monotone greedy stops ranking its choices
 HURRY_SHARE = 0.7
 
+#: seconds per part of the answer's evaluation after the disassembly (0.2 s at 8,000 parts on
+#: the shared 2-core machine, twice that kept)
+EVAL_S_PER_PART = 5e-5
+
+#: seconds per part of the relaxation's lower bound (relax.lower_bound: 0.62 s at 8,000 parts),
+#: which the greedy computes only when that much of its budget is left
+BOUND_S_PER_PART = 1e-4
+
 #: above this many removable parts, a step orders them by (strands, change cost) only
 FAST_CANDIDATES = 256
 
@@ -388,8 +396,10 @@ class GreedyPlanner(Planner):
         end = deadline
         hurry = None
         if deadline is not None and is_monotone(problem):
-            # no turning back: finish every time, unranked once HURRY_SHARE of the budget is gone
-            hurry, deadline = t0 + HURRY_SHARE * budget.time_s, None
+            # no turning back: finish every time, unranked once HURRY_SHARE of the budget is gone,
+            # the answer's evaluation (which no deadline stops) kept out of it
+            own = max(budget.time_s - EVAL_S_PER_PART * problem.n, 0.0)
+            hurry, deadline = t0 + HURRY_SHARE * own, None
         out = disassemble(problem, max(cd, 0.0), max(ct, 0.0), mn, deadline, hurry_at=hurry)
         if out.sequence is None:
             if out.complete:
@@ -404,7 +414,9 @@ class GreedyPlanner(Planner):
             )
         ev = evaluate(problem, objective, out.sequence)
         lb = gap = None
-        if self.params["bound"] and (end is None or time.perf_counter() < end):
+        # the relaxation's bound checks its deadline once, early: start it only when its whole
+        # cost fits (else no bound, said so by its absence)
+        if self.params["bound"] and (end is None or time.perf_counter() + BOUND_S_PER_PART * problem.n < end):
             from .relax import lower_bound
 
             lb = lower_bound(problem, objective, deadline=end)
