@@ -429,6 +429,7 @@ class Run:
     greedy_started: bool = False
     forward_failed: bool = False  # a random forward construction met only dead ends
     reserve_s: float = 0.0  # time kept back from the budget for the final evaluation
+    step_s: float = 0.0  # the last iteration's wall time: the next one starts only if it fits
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.started
@@ -475,8 +476,8 @@ class Run:
         b = self.budget
         if self.iteration >= self.max_iterations:
             return True
-        if b.time_s is not None and self.elapsed() >= b.time_s - self.reserve_s:
-            return True
+        if b.time_s is not None and self.elapsed() + self.step_s >= b.time_s - self.reserve_s:
+            return True  # (an iteration is not stopped midway: a GA generation at 1,500 parts is 0.4 s)
         return b.evaluations is not None and self.score.evaluations >= b.evaluations
 
     def record(self, scored: Sequence[Scored]) -> None:
@@ -618,9 +619,11 @@ class IterativePlanner(Planner):
             run.score.evaluation(run.best.sequence)
             run.reserve_s = min(time.perf_counter() - t1, 0.5 * budget.time_s)
         while not run.done():
+            t_step = time.perf_counter()
             scored = self.step(run)
             run.iteration += 1
             run.record(scored)
+            run.step_s = time.perf_counter() - t_step
         return self.finish(run)
 
     def finish(self, run: Run) -> Result:
