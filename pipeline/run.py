@@ -279,13 +279,14 @@ def _plan(model: Model, options: RunOptions, stages: _Stages, warnings: list[str
     from ..errors import InfeasibleError
 
     relaxed = options
+    started = time.perf_counter()  # one --budget-s for the stage, however many predicate sets it tries
     for drop in (None, "fastener_order", "stability", "liaison"):
         if drop is not None:
             if not getattr(relaxed, drop):
                 continue
             relaxed = replace(relaxed, **{drop: False})
         try:
-            out = _plan_once(model, relaxed, stages, warnings)
+            out = _plan_once(model, relaxed, stages, warnings, started)
         except InfeasibleError as err:
             if not (relaxed.fastener_order or relaxed.stability or relaxed.liaison):
                 raise
@@ -300,10 +301,12 @@ def _plan(model: Model, options: RunOptions, stages: _Stages, warnings: list[str
     raise AssertionError("unreachable")
 
 
-def _plan_once(model: Model, options: RunOptions, stages: _Stages, warnings: list[str]) -> tuple[Plan, list[Plan]]:
+def _plan_once(model: Model, options: RunOptions, stages: _Stages, warnings: list[str],
+               started: float | None = None) -> tuple[Plan, list[Plan]]:
     from ..planner import Budget, Objective, Problem, load_planners, solve
 
-    started = time.perf_counter()  # --budget-s is the whole planning stage's, from here
+    if started is None:  # --budget-s is the whole planning stage's, from here (or the stage's start)
+        started = time.perf_counter()
     objective = Objective(form=options.objective_form)
     problem = Problem.from_model(model, options.problem_options())
     base = base_record(model, options.base)
