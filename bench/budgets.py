@@ -1,19 +1,23 @@
 """Time budgets on large typed-in models (issue 17: "budgets honoured, also on 8,000 parts").
 
 For each size, a typed-in model from :func:`asmplan.planner.synthetic.random_model` (precedence,
-directions, tools, task times; no geometry) is written to a JSON file, and each planner is run
-on it under ``--budget-s`` in a fresh process. Printed per planner: the set-up (load the file,
-build the problem, the infeasibility proof: what the budget does not cover), the planner's own
-wall time against the budget (``solve()`` called alone, as the library does: the budget is
-the search's), the cost, the proven lower bound and the gap. Then the whole command
-``asmplan plan MODEL --planner P --budget-s B --json -o plan.json`` per planner, where the budget
-counts from the start of planning (everything but the file's load, which is timed alone and
-printed): its wall time, the load, and planning / budget; and ``asmplan run``'s planning
-stage (``pipeline.run._plan_once``, ``auto`` and ``lns``) timed alone. ``--dfa`` also times ``asmplan dfa
-MODEL --budget-s B`` with case 1 and with both cases the same way.
+directions, tools, task times; no geometry) is written to a JSON file (``--liaison``: also a
+liaison matrix, the precedence made symmetric, and two materials, so that DFA has pairs to
+merge and Boothroyd's third question to ask). Each figure is the median of ``--repeat`` runs
+(3), each in a fresh process:
 
-    .venv/bin/python bench/budgets.py --sizes 1500 8000 --budget-s 2
-    .venv/bin/python bench/budgets.py --sizes 8000 --planners exact greedy --dfa
+- ``solve()`` alone, as the Python API calls it (``solve(problem, objective, planner,
+  Budget(time_s=B))``, no ``started``: the budget counts from the call): its wall time and its
+  ``to_plan`` against the budget, the cost, the proven bound and the gap;
+- the whole command ``asmplan plan MODEL --planner P --budget-s B --json -o plan.json`` per
+  planner and ``asmplan dfa MODEL --budget-s B --json`` with case 1 and with both cases: the
+  command's wall time, the file's load timed alone before it (outside the budget: the command
+  loads the file again), and planning = command - load against the budget;
+- ``asmplan run``'s planning stage (``pipeline.run._plan``, ``--planner auto`` and ``lns``; run
+  needs CAD, so the typed-in model goes straight to the stage) against the budget.
+
+    .venv/bin/python bench/budgets.py --sizes 1500 8000 --budget-s 2 --dfa
+    .venv/bin/python bench/budgets.py --sizes 8000 --planners greedy --dfa --liaison
 """
 
 from __future__ import annotations
@@ -44,7 +48,8 @@ try:
     t2 = time.perf_counter()
     plan = r.to_plan(p, Objective())
     out = {"ok": True, "cost": r.evaluation.cost, "feasible": bool(r.evaluation.feasible),
-           "lower_bound": r.lower_bound, "gap": r.gap, "solve_s": t2 - t1}
+           "lower_bound": r.lower_bound, "gap": r.gap, "solve_s": t2 - t1,
+           "plan_s": time.perf_counter() - t1, "fallback": r.extra.get("fallback")}
 except Exception as err:
     out = {"ok": False, "error": f"{type(err).__name__}: {err}", "solve_s": time.perf_counter() - t1}
 out["setup_s"] = t1 - t0
@@ -78,11 +83,11 @@ print(json.dumps({"load_s": t1 - t0, "command_s": t2 - t1, "code": code}))
 RUN_STAGE = r"""
 import json, sys, time
 from asmplan.model import Model
-from asmplan.pipeline.run import RunOptions, _plan_once, _Stages
+from asmplan.pipeline.run import RunOptions, _plan, _Stages
 m = Model.load(sys.argv[1])
 w = []
 t = time.perf_counter()
-plan, plans = _plan_once(m, RunOptions(planner=sys.argv[3], budget_s=float(sys.argv[2])), _Stages(None), w)
+plan, plans = _plan(m, RunOptions(planner=sys.argv[3], budget_s=float(sys.argv[2])), _Stages(None), w)
 print(json.dumps({"stage_s": time.perf_counter() - t, "plans": len(plans), "best": plan.planner,
                   "cost": plan.totals.get("cost"), "warnings": w}))
 """
@@ -101,16 +106,35 @@ def run_command(path: Path, args: list[str]) -> dict:
                        timeout=3600)
     lines = r.stdout.strip().splitlines()
     if not lines or not lines[-1].startswith("{"):
-        return {"load_s": float("nan"), "command_s": float("nan"), "code": r.returncode}
-    return json.loads(lines[-1])
+        return {"load_s": float("nan"), "command_s": float("nan"), "planning_s": float("nan"), "code": r.returncode}
+    d = json.loads(lines[-1])
+    d["planning_s"] = d["command_s"] - d["load_s"]
+    return d
 
 
-def make_model(n: int, folder: Path) -> Path:
+def make_model(n: int, folder: Path, liaison: bool = False) -> Path:
     from asmplan.planner.synthetic import random_model
 
-    path = folder / f"random{n}.json"
-    random_model(n, 0, task_times=True).save(path)
+    path = folder / f"random{n}{'-liaison' if liaison else ''}.json"
+    m = random_model(n, 0, task_times=True)
+    if liaison:
+        import numpy as np
+
+        pred = np.asarray(m.precedence, dtype=bool)
+        m.liaison = pred | pred.T
+        for k, part in enumerate(m.parts):
+            part.material = "steel" if k % 3 else "aluminium"
+    m.save(path)
     return path
+
+
+def median_of(runs: list[dict]) -> dict:
+    """The run whose headline time is the median (each figure of one run, so they add up)."""
+    ok = [r for r in runs if isinstance(r, dict)]
+    key = next((k for k in ("plan_s", "planning_s", "stage_s") if all(k in r for r in ok)), None)
+    if not ok or key is None:
+        return ok[0] if ok else {}
+    return sorted(ok, key=lambda r: r[key])[len(ok) // 2]
 
 
 def run_planner(path: Path, planner: str, budget_s: float) -> dict:
@@ -124,7 +148,7 @@ def run_planner(path: Path, planner: str, budget_s: float) -> dict:
 def whole(label: str, r: dict, budget_s: float) -> str:
     """One line: the command's wall time, the load, and planning = command - load against the budget."""
     plan_s = r["command_s"] - r["load_s"]
-    return (f"{label:28} command {r['command_s']:6.2f} s = load {r['load_s']:5.2f} s + planning {plan_s:6.2f} s"
+    return (f"{label:30} command {r['command_s']:6.2f} s = load {r['load_s']:5.2f} s + planning {plan_s:6.2f} s"
             f" = {plan_s / budget_s:5.2f} x budget (exit {r['code']})")
 
 
@@ -134,41 +158,50 @@ def main() -> None:
     ap.add_argument("--budget-s", type=float, default=2.0)
     ap.add_argument("--planners", nargs="+", default=PLANNERS)
     ap.add_argument("--dfa", action="store_true", help="also time asmplan dfa --budget-s")
+    ap.add_argument("--liaison", action="store_true", help="models with a liaison matrix and materials")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per figure (the median is printed)")
+    ap.add_argument("--no-solve", action="store_true", help="skip the solve()-alone table")
     args = ap.parse_args()
+    rep = max(1, args.repeat)
+    B = args.budget_s
     with tempfile.TemporaryDirectory() as tmp:
         for n in args.sizes:
-            path = make_model(n, Path(tmp))
-            print(f"\n{n} parts (typed-in, {path.stat().st_size / 1e6:.1f} MB), --budget-s {args.budget_s:g}")
-            print(f"{'planner':8} {'set-up s':>8} {'solve s':>8} {'/budget':>7} {'over s':>7} {'total s':>8} "
-                  f"{'cost':>10} {'bound':>10} {'gap':>7}")
-            for planner in args.planners:
-                r = run_planner(path, planner, args.budget_s)
-                if not r.get("ok"):
-                    print(f"{planner:8} {r.get('setup_s', float('nan')):8.2f} {r.get('solve_s', float('nan')):8.2f}"
-                          f"  failed: {r['error'][:80]}")
-                    continue
-                lb = "-" if r["lower_bound"] is None else f"{r['lower_bound']:.4g}"
-                gap = "-" if r["gap"] is None else f"{100 * r['gap']:.1f}%"
-                print(f"{planner:8} {r['setup_s']:8.2f} {r['solve_s']:8.2f} {r['solve_s'] / args.budget_s:7.2f} "
-                      f"{r['solve_s'] - args.budget_s:7.2f} {r['total_s']:8.2f} {r['cost']:10.4g} {lb:>10} {gap:>7}")
+            path = make_model(n, Path(tmp), args.liaison)
+            print(f"\n{n} parts (typed-in{', liaison, materials' if args.liaison else ''}, "
+                  f"{path.stat().st_size / 1e6:.1f} MB), --budget-s {B:g}, medians of {rep} runs")
+            if not args.no_solve:
+                print("solve() alone (the Python API, the budget from the call):")
+                print(f"{'planner':8} {'set-up s':>8} {'solve s':>8} {'+plan s':>8} {'/budget':>7} "
+                      f"{'cost':>10} {'bound':>10} {'gap':>7}")
+                for planner in args.planners:
+                    r = median_of([run_planner(path, planner, B) for _ in range(rep)])
+                    if not r.get("ok"):
+                        print(f"{planner:8} failed: {r.get('error', '?')[:80]}")
+                        continue
+                    lb = "-" if r["lower_bound"] is None else f"{r['lower_bound']:.4g}"
+                    gap = "-" if r["gap"] is None else f"{100 * r['gap']:.1f}%"
+                    fb = " (greedy fallback)" if r.get("fallback") else ""
+                    print(f"{planner:8} {r['setup_s']:8.2f} {r['solve_s']:8.2f} {r['plan_s']:8.2f} "
+                          f"{r['plan_s'] / B:7.2f} {r['cost']:10.4g} {lb:>10} {gap:>7}{fb}")
             print("whole command (asmplan ... --budget-s B; planning = command - the file's load):")
-            b = str(args.budget_s)
             out = str(Path(tmp) / "plan.json")
             for planner in args.planners:
-                r = run_command(path, ["plan", str(path), "--planner", planner, "--budget-s", b, "--json", "-o", out])
-                print(whole(f"plan --planner {planner}", r, args.budget_s))
+                r = median_of([run_command(path, ["plan", str(path), "--planner", planner, "--budget-s", str(B),
+                                                  "--json", "-o", out]) for _ in range(rep)])
+                print(whole(f"plan --planner {planner}", r, B))
             for planner in ["auto", "lns"]:
-                r = run_stage(path, args.budget_s, planner)
-                if "error" in r:
-                    print(f"run --planner {planner}: failed: {r['error']}")
+                r = median_of([run_stage(path, B, planner) for _ in range(rep)])
+                if "error" in r or not r:
+                    print(f"run --planner {planner}: failed: {r.get('error')}")
                     continue
-                print(f"{'run --planner ' + planner:28} planning stage {r['stage_s']:6.2f} s = "
-                      f"{r['stage_s'] / args.budget_s:5.2f} x budget ({r['plans']} plan(s), best {r['best']} "
+                print(f"{'run --planner ' + planner:30} planning stage {r['stage_s']:6.2f} s = "
+                      f"{r['stage_s'] / B:5.2f} x budget ({r['plans']} plan(s), best {r['best']} "
                       f"{r['cost']:.6g}{'; ' + r['warnings'][0][:70] if r['warnings'] else ''})")
             if args.dfa:
                 for cases in (["--dfa-case", "1"], ["--dfa-case", "1", "--dfa-case", "2"]):
-                    r = run_command(path, ["dfa", str(path), *cases, "--budget-s", b, "--json"])
-                    print(whole("dfa " + " ".join(cases), r, args.budget_s))
+                    r = median_of([run_command(path, ["dfa", str(path), *cases, "--budget-s", str(B), "--json"])
+                                   for _ in range(rep)])
+                    print(whole("dfa " + " ".join(cases), r, B))
 
 
 if __name__ == "__main__":
