@@ -365,19 +365,33 @@ def _plan_once(model: Model, options: RunOptions, stages: _Stages, warnings: lis
     heuristics = [n for n in registry if n != "exact"]
     proven = exact is not None and exact.optimal is True and exact.feasible
     if heuristics and (not proven or options.compare):
+        from ..planner.base import searches_in
+
+        skipped: list[str] = []
         for k, name in enumerate(heuristics):
             # each gets an equal share of what is left of the stage's budget, counted from its
             # start (its own set-up and final evaluation included, see planner.base.solve)
             left = options.budget_s - (time.perf_counter() - t0)
             if plans and left < 0.02 * options.budget_s:
-                warnings.append(f"planning budget of {options.budget_s:g} s spent: not run: "
-                                + ", ".join(heuristics[k:]))
+                skipped.extend(heuristics[k:])
                 break
+            # the planners still to run that would search in an equal share of what is left: the
+            # last that would not is dropped until the rest fit (a share that could only repeat
+            # the greedy answer costs the plan's fixed evaluation and write, 0.3-0.5 s at 8,000
+            # parts, and says nothing new)
+            fit = list(heuristics[k:])
+            while fit and plans and not all(searches_in(problem, h, left / len(fit)) for h in fit):
+                fit.remove([h for h in fit if not searches_in(problem, h, left / len(fit))][-1])
+            if plans and name not in fit:
+                skipped.append(name)
+                continue
+            share = left / (len(fit) if plans else len(heuristics) - k)
             try:
-                plans.append(one(name, left / (len(heuristics) - k), default_iterations=proven,
-                                 since=time.perf_counter()))
+                plans.append(one(name, share, default_iterations=proven, since=time.perf_counter()))
             except PlanningError as err:  # one heuristic failing must not lose the others' answers
                 warnings.append(f"planner {name} failed: {err}")
+        if skipped:
+            warnings.append(f"planning budget of {options.budget_s:g} s spent: not run: " + ", ".join(skipped))
     if not plans:
         raise PlanningError("no planner is registered")
     if proven:

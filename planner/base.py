@@ -289,8 +289,7 @@ def solve(
     if budget.time_s is not None:
         spent = time.perf_counter() - (entered if budget.started is None else budget.started)
         left = budget.time_s - spent - finish_reserve(problem)
-        need = MIN_SEARCH_SHARE * budget.time_s + (0.0 if planner == "greedy" else SETUP_S_PER_PART * problem.n)
-        if left < need:
+        if left < search_need(problem, planner, budget.time_s):
             result = out_of_time(problem, objective, planner, budget.time_s, spent, left)
             result.seed = seed
             result.params = dict(inst.params)
@@ -306,6 +305,20 @@ def solve(
 
 # below this share of the budget left for the search, the greedy answer is all there is time for
 MIN_SEARCH_SHARE = 0.05
+
+
+def search_need(problem: Problem, planner: str, budget_s: float) -> float:
+    """Seconds a planner needs past the set-up and the finish reserve to search at all under a
+    ``budget_s`` budget: a share of it, and for a planner other than the greedy its own set-up
+    (:data:`SETUP_S_PER_PART`); with less, :func:`solve` hands back the greedy answer."""
+    return MIN_SEARCH_SHARE * budget_s + (0.0 if planner == "greedy" else SETUP_S_PER_PART * problem.n)
+
+
+def searches_in(problem: Problem, planner: str, seconds: float) -> bool:
+    """Whether ``planner`` given ``seconds`` from now would search, not fall back to the greedy
+    answer (see :func:`solve`): how ``run --planner auto`` skips the planners whose share
+    could only repeat the greedy answer."""
+    return seconds - finish_reserve(problem) >= search_need(problem, planner, seconds)
 
 
 def check_budget(budget: Budget) -> None:
