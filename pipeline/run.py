@@ -537,8 +537,13 @@ def _dfa(model: Model, plan: Plan, options: RunOptions, stages: _Stages) -> dict
         return None
 
     def go() -> dict[int, Any]:
+        from ..merge_rule import DfaOptions, pair_facts
+        from ..planner import Problem
+
         seq, dirs = plan.sequence, [s.direction or None for s in plan.steps]
-        out = {case: reduce_levels(model, seq, dirs, case=case) for case in (1, 2)}
+        # one Problem and one pair_facts for both cases (each case restates its assumptions)
+        problem, facts = Problem.from_model(model), pair_facts(model, DfaOptions())
+        out = {case: reduce_levels(model, seq, dirs, case=case, problem=problem, facts=facts) for case in (1, 2)}
         plan.merges = [list(g) for g in out[options.dfa_case].groups if len(g) > 1]
         return out
 
