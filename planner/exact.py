@@ -252,40 +252,28 @@ def _path_to(parent: dict, state) -> list[tuple[int, int, int]]:
     return path
 
 
-def astar(
+def _search_python(
     problem: Problem,
-    objective: Objective,
-    budget: Budget | None = None,
-    dive_nodes: int = 2000,
-    use_dominance: bool = True,
-    final_dives: int = 20,
-) -> SearchOutcome:
-    """Cheapest feasible sequence by A* with branch-and-bound pruning (see module docstring)."""
-    budget = budget or Budget()
-    t0 = time.perf_counter()
-    cp = compile_problem(problem, objective)
+    cp: Compiled,
+    best_cost: float,
+    max_states: int,
+    deadline: float | None,
+    dominate: bool,
+    budget: Budget,
+    n_candidates: int,
+):
+    """The A* main loop in Python (the reference :mod:`.compiled` mirrors). Returns (goal
+    path or None, its cost, why it stopped or "", the open states to dive from as (f, g,
+    state, stale, prefix path function), the least bound on the open list, states
+    expanded, states generated)."""
     full = problem.full
     start = (0, -1, -1, -1, 0)
-    max_states = budget.max_states if budget.max_states is not None else 2_000_000
-    # the search stops at SEARCH_SHARE of the time budget; the final dives use the rest
-    deadline = None if budget.time_s is None else t0 + SEARCH_SHARE * budget.time_s
-    end = None if budget.time_s is None else t0 + budget.time_s
-
-    best_cost = math.inf
-    best_path: list[tuple[int, int, int]] | None = None
-    # the constructive plan first (fast), then a dive that must beat it
-    best_cost, best_path = _greedy_incumbent(problem, objective, cp, best_cost, best_path, deadline)
-    dive = _dive(problem, cp, start, 0.0, dive_nodes, best_cost, deadline=_share(t0, budget, 0.3))
-    if dive is not None and dive[0] < best_cost - EPS:
-        best_cost, best_path = dive
-
+    cd, ct, cl = cp.cd, cp.ct, cp.wl
     State = tuple[int, int, int, int, int]
     g_best: dict[State, float] = {start: 0.0}
     parent: dict[State, tuple] = {start: (None, -1, -1, -1)}
     # per (placed set, last part): (direction, tool, merge context) -> cost of the labels kept
     set_labels: dict[tuple[int, int], dict[tuple[int, int, int], float]] = {}
-    cd, ct, cl = cp.cd, cp.ct, cp.wl
-    dominate = use_dominance and cd >= 0 and ct >= 0 and cl >= 0 and not cp.consec
     h0 = cp.h(0, -1, -1, -1)
     heap: list[tuple[float, int, int, float, State]] = [(h0, 0, 0, 0.0, start)]
     counter = 0
@@ -341,16 +329,108 @@ def astar(
             parent[key] = (state, i, a, tt)
             counter += 1
             heapq.heappush(heap, (f2, negdepth - 1, counter, g2, key))
+    goal_path = _path_to(parent, goal_state) if goal_state is not None else None
+    candidates = []
+    if stopped:
+        for f, _, _, g, state in heapq.nsmallest(n_candidates, heap):
+            stale = g > g_best.get(state, math.inf) + EPS
+            candidates.append((f, g, state, stale, lambda s=state: _path_to(parent, s)))
+    open_lb = min((e[0] for e in heap), default=math.inf)
+    return goal_path, best_cost, stopped, candidates, open_lb, expanded, generated
 
-    if stopped and heap:
+
+def _search_compiled(
+    K,
+    problem: Problem,
+    cp: Compiled,
+    best_cost: float,
+    max_states: int,
+    deadline: float | None,
+    dominate: bool,
+    budget: Budget,
+    n_candidates: int,
+):
+    """:func:`_search_python` by :mod:`.compiled`'s kernels (the same states, in the same order)."""
+    from .compiled import Search, bound, tables
+
+    P = tables(problem, cp)
+    search = Search(K, P, problem.n, bound(K, P, problem.n, 0))
+    st = search.run(best_cost, max_states, deadline, dominate)
+    goal_path = None
+    stopped = ""
+    if st == K.GOAL:
+        idx = int(search.out[0])
+        goal_path, best_cost = search.path(idx), search.g(idx)
+    elif st == K.STATES:
+        stopped = f"state budget of {max_states} states reached"
+    elif st < 0:
+        stopped = f"time budget of {budget.time_s:g} s reached"
+    candidates = []
+    if stopped:
+        for f, g, idx in search.open_entries(n_candidates):
+            stale = g > search.g(idx) + EPS
+            candidates.append((f, g, search.state(idx), stale, lambda i=idx: search.path(i)))
+    return goal_path, best_cost, stopped, candidates, search.open_min(), search.expanded, search.generated
+
+
+def astar(
+    problem: Problem,
+    objective: Objective,
+    budget: Budget | None = None,
+    dive_nodes: int = 2000,
+    use_dominance: bool = True,
+    final_dives: int = 20,
+    engine: str = "auto",
+) -> SearchOutcome:
+    """Cheapest feasible sequence by A* with branch-and-bound pruning (see module docstring).
+
+    engine: "python", "compiled" (:mod:`.compiled`, where it covers the problem) or "auto"
+    (compiled from :data:`.compiled.AUTO_MIN_N` parts); both search the same states in the
+    same order and return the same answer.
+    """
+    budget = budget or Budget()
+    t0 = time.perf_counter()
+    cp = compile_problem(problem, objective)
+    start = (0, -1, -1, -1, 0)
+    max_states = budget.max_states if budget.max_states is not None else 2_000_000
+    # the search stops at SEARCH_SHARE of the time budget; the final dives use the rest
+    deadline = None if budget.time_s is None else t0 + SEARCH_SHARE * budget.time_s
+    end = None if budget.time_s is None else t0 + budget.time_s
+
+    best_cost = math.inf
+    best_path: list[tuple[int, int, int]] | None = None
+    # the constructive plan first (fast), then a dive that must beat it
+    best_cost, best_path = _greedy_incumbent(problem, objective, cp, best_cost, best_path, deadline)
+    dive = _dive(problem, cp, start, 0.0, dive_nodes, best_cost, deadline=_share(t0, budget, 0.3))
+    if dive is not None and dive[0] < best_cost - EPS:
+        best_cost, best_path = dive
+
+    cd, ct, cl = cp.cd, cp.ct, cp.wl
+    dominate = use_dominance and cd >= 0 and ct >= 0 and cl >= 0 and not cp.consec
+    from .compiled import use_compiled
+
+    K = use_compiled(problem, cp, engine, deadline)
+    if K is not None:
+        found = _search_compiled(
+            K, problem, cp, best_cost, max_states, deadline, dominate, budget, 4 * final_dives
+        )
+    else:
+        found = _search_python(
+            problem, cp, best_cost, max_states, deadline, dominate, budget, 4 * final_dives
+        )
+    goal_path, goal_cost, stopped, candidates, open_lb, expanded, generated = found
+    if goal_path is not None:
+        best_cost = goal_cost
+
+    if stopped and candidates:
         # improve the incumbent: dive from the most promising open states
         tried = 0
         # what is left of the time budget (the search stopped at SEARCH_SHARE of it)
         extra_deadline = end
-        for f, _, _, g, state in heapq.nsmallest(4 * final_dives, heap):
+        for f, g, state, stale, prefix in candidates:
             if tried >= final_dives or f >= best_cost - EPS:
                 break
-            if g > g_best.get(state, math.inf) + EPS:
+            if stale:
                 continue
             tried += 1
             if extra_deadline is not None and time.perf_counter() > extra_deadline:
@@ -365,16 +445,16 @@ def astar(
                 extra_deadline,
             )
             if got is not None and got[0] < best_cost - EPS:
-                best_cost, best_path = got[0], _path_to(parent, state) + got[1]
+                best_cost, best_path = got[0], prefix() + got[1]
 
     elapsed = time.perf_counter() - t0
-    if goal_state is not None:
-        path: list[tuple[int, int, int]] | None = _path_to(parent, goal_state)
+    if goal_path is not None:
+        path: list[tuple[int, int, int]] | None = goal_path
         optimal, lb = True, best_cost
     else:
         path = best_path
         if stopped:
-            lb = min(best_cost, min((e[0] for e in heap), default=best_cost))
+            lb = min(best_cost, open_lb)
             optimal = bool(path is not None and lb >= best_cost - EPS)
         else:
             # open list exhausted: the incumbent (if any) is optimal; none means infeasible
@@ -559,6 +639,7 @@ def layered_dp(
 
 
 METHODS = ("astar", "dp", "cpsat")
+ENGINES = ("auto", "compiled", "python")
 #: share of a time budget the search may use; the final dives (A*) or the bound
 #: over the last layer (DP) and the evaluation use the rest, so a run ends within it
 SEARCH_SHARE = 0.9
@@ -578,6 +659,7 @@ class ExactPlanner(Planner):
         "max_states": 2_000_000,
         "final_dives": 20,
         "workers": 2,  # method=cpsat: CP-SAT search workers (at most 2)
+        "engine": "auto",  # method=astar: "compiled" (numba, planner/compiled.py), "python" or "auto"
     }
 
     def solve(
@@ -592,6 +674,10 @@ class ExactPlanner(Planner):
         method = self.params["method"]
         if method not in METHODS:
             raise OptionError(f"exact: unknown method {method!r}; valid: {', '.join(METHODS)}")
+        if self.params["engine"] not in ENGINES:
+            raise OptionError(
+                f"exact: unknown engine {self.params['engine']!r}; valid: {', '.join(ENGINES)}"
+            )
         if method == "cpsat":
             if problem.consecutive:
                 raise OptionError("exact: method cpsat does not model consecutive interference "
@@ -615,6 +701,7 @@ class ExactPlanner(Planner):
                 int(self.params["dive_nodes"]),
                 bool(self.params["dominance"]),
                 int(self.params["final_dives"]),
+                str(self.params["engine"]),
             )
         if out.sequence is None:
             if out.message:

@@ -1,0 +1,482 @@
+"""numba kernels of :mod:`.compiled` (imported only by it, and only when numba is there).
+
+Placed sets are bitsets of ``W`` uint64 words (part ``i`` is bit ``i % 64`` of word
+``i // 64``), so any number of parts works. Direction and tool sets are int64 bitmasks
+(fewer than 63 of each: :func:`.compiled.unsupported` checks). The tables tuple ``P`` is
+built by :func:`.compiled.tables`; its layout is listed there.
+
+Every function mirrors a Python reference and says which: the tests compare them value
+for value (``tests/test_planner_compiled.py``).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+def _jit(fn):
+    """``numba.njit(cache=True)``; without caching when no cache folder is writable (numba
+    refuses to cache then: the kernels compile in every process instead)."""
+    try:
+        return nb.njit(cache=True, nogil=True)(fn)
+    except RuntimeError:  # "cannot cache function ...: no locator available"
+        return nb.njit(nogil=True)(fn)
+
+
+EPS = 1e-9  # as exact.EPS
+INF = np.inf
+
+# status codes of astar_run
+RUNNING = 0  # the expansion limit of this call was reached: call again
+GOAL = 1  # the full set was popped: its state index is out[0]
+PROVEN = 2  # the smallest bound on the open list reached the incumbent: it is optimal
+EXHAUSTED = 3  # the open list ran empty
+STATES = 4  # the state budget was exceeded
+GROW = 5  # the tables are too small for the next expansion: grow them and call again
+
+
+@_jit
+def has_bit(x, i):
+    return (x[i >> 6] >> np.uint64(i & 63)) & np.uint64(1) != 0
+
+
+@_jit
+def meets(a, b):
+    """Whether the bitsets ``a`` and ``b`` share a bit."""
+    for w in range(a.shape[0]):
+        if a[w] & b[w]:
+            return True
+    return False
+
+
+@_jit
+def within(a, b):
+    """Whether every bit of ``a`` is in ``b``."""
+    for w in range(a.shape[0]):
+        if a[w] & ~b[w]:
+            return False
+    return True
+
+
+@_jit
+def chain_count(parts, start, stop, masks, placed):
+    """bounds._chain_count: (changes, item set of the first unplaced part) of one chain."""
+    inter = np.int64(-1)
+    cnt = 0
+    first = np.int64(0)
+    for k in range(start, stop):
+        p = parts[k]
+        if has_bit(placed, p):
+            continue
+        m = masks[p]
+        if first == 0:
+            first = m
+        x = inter & m
+        if x != 0:
+            inter = x
+        else:
+            cnt += 1
+            inter = m
+    return cnt, first
+
+
+@_jit
+def bound(P, placed, d, t):
+    """Compiled.h(placed, -1, d, t) (set_info + the direction and tool terms): the lower
+    bound on the cost still to come; inf for a dead end."""
+    (pred, or_start, or_masks, liaison, support, toolblock, block, allowed_start, allowed_dirs,
+     can_start, own, sv, ti_start, ti_tool, ti_extra, base_lb, dir_order, dopt_start, dopt_bit,
+     dopt_mask, tool_order, tool_mask, dch_start, dch_parts, tch_start, tch_parts, dir_masks,
+     flags, scal) = P
+    use_tb = flags[2]
+    want_d = flags[4]
+    cd = scal[0]
+    ct = scal[1]
+    lb = 0.0
+    kd = 0
+    ud = np.int64(0)
+    for i in dir_order:
+        if has_bit(placed, i):
+            continue
+        lb += base_lb[i]
+        if use_tb and meets(toolblock[i], placed):
+            return INF  # its fastening tool can never get in again
+        if want_d:
+            m = np.int64(0)
+            for k in range(dopt_start[i], dopt_start[i + 1]):
+                if not meets(dopt_mask[k], placed):
+                    m |= dopt_bit[k]
+            if m == 0:
+                return INF  # blocking only grows: it can never go in
+            if m & ud == 0:
+                ud |= m
+                kd += 1
+    kt = 0
+    ut = np.int64(0)
+    if ct > 0:
+        for i in tool_order:
+            if not has_bit(placed, i):
+                m = tool_mask[i]
+                if m & ut == 0:
+                    ut |= m
+                    kt += 1
+    nd = dch_start.shape[0] - 1
+    if kd or nd > 0:
+        v = kd - 1 if d < 0 or (ud >> d) & 1 else kd
+        for c in range(nd):
+            cnt, first = chain_count(dch_parts, dch_start[c], dch_start[c + 1], dir_masks, placed)
+            w = cnt + (1 if d >= 0 and first != 0 and (first >> d) & 1 == 0 else 0)
+            if w > v:
+                v = w
+        lb += cd * max(v, 0)
+    nt = tch_start.shape[0] - 1
+    if kt or nt > 0:
+        v = kt - 1 if t < 0 or (ut >> t) & 1 else kt
+        for c in range(nt):
+            cnt, first = chain_count(tch_parts, tch_start[c], tch_start[c + 1], tool_mask, placed)
+            w = cnt + (1 if t >= 0 and first != 0 and (first >> t) & 1 == 0 else 0)
+            if w > v:
+                v = w
+        lb += ct * max(v, 0)
+    return lb
+
+
+@_jit
+def part_ok(P, placed, i):
+    """Problem._part_ok without gravity (placed not empty)."""
+    pred = P[0]
+    or_start = P[1]
+    or_masks = P[2]
+    flags = P[27]
+    if not within(pred[i], placed):
+        return False
+    for g in range(or_start[i], or_start[i + 1]):
+        if not meets(or_masks[g], placed):
+            return False
+    if flags[0] and not meets(P[3][i], placed):
+        return False
+    if flags[1] and not meets(P[4][i], placed):
+        return False
+    if flags[2] and meets(P[5][i], placed):
+        return False
+    return True
+
+
+@_jit
+def moves(P, placed, n, out_part, out_start, out_dirs):
+    """Problem.feasible_moves: fills out_part[k], out_dirs[out_start[k]:out_start[k + 1]];
+    returns the number of moves."""
+    block = P[6]
+    allowed_start = P[7]
+    allowed_dirs = P[8]
+    can_start = P[9]
+    empty = True
+    for w in range(placed.shape[0]):
+        if placed[w]:
+            empty = False
+            break
+    k = 0
+    q = 0
+    out_start[0] = 0
+    for i in range(n):
+        if has_bit(placed, i):
+            continue
+        if empty:
+            if not can_start[i] or allowed_start[i + 1] == allowed_start[i]:
+                continue
+            for j in range(allowed_start[i], allowed_start[i + 1]):
+                out_dirs[q] = allowed_dirs[j]
+                q += 1
+        else:
+            if not part_ok(P, placed, i):
+                continue
+            q0 = q
+            for j in range(allowed_start[i], allowed_start[i + 1]):
+                a = allowed_dirs[j]
+                if not meets(block[a, i], placed):
+                    out_dirs[q] = a
+                    q += 1
+            if q == q0:
+                continue
+        out_part[k] = i
+        k += 1
+        out_start[k] = q
+    return k
+
+
+@_jit
+def _hash(key):
+    h = np.uint64(0x9E3779B97F4A7C15)
+    for w in range(key.shape[0]):
+        h = (h ^ key[w]) * np.uint64(0xBF58476D1CE4E5B9)
+        h ^= h >> np.uint64(31)
+    return h
+
+
+@_jit
+def find_set(slots, set_keys, key):
+    """(slot, set index or -1) of the placed set ``key`` in the open-addressing table."""
+    mask = slots.shape[0] - 1
+    s = np.int64(_hash(key) & np.uint64(mask))
+    W = key.shape[0]
+    while True:
+        j = slots[s]
+        if j < 0:
+            return s, -1
+        same = True
+        for w in range(W):
+            if set_keys[j, w] != key[w]:
+                same = False
+                break
+        if same:
+            return s, j
+        s = (s + 1) & mask
+
+
+@_jit
+def rehash(slots, set_keys, nsets):
+    """Fill the (empty, -1) slot table with sets 0..nsets-1."""
+    for j in range(nsets):
+        s, _ = find_set(slots, set_keys, set_keys[j])
+        slots[s] = j
+
+
+@_jit
+def _less(hf, hnd, hcnt, a, b):
+    """Heap order of entries a and b: (f, negative depth, counter), as exact.astar's tuples."""
+    if hf[a] != hf[b]:
+        return hf[a] < hf[b]
+    if hnd[a] != hnd[b]:
+        return hnd[a] < hnd[b]
+    return hcnt[a] < hcnt[b]
+
+
+@_jit
+def _swap(hf, hnd, hcnt, hg, hidx, a, b):
+    hf[a], hf[b] = hf[b], hf[a]
+    hnd[a], hnd[b] = hnd[b], hnd[a]
+    hcnt[a], hcnt[b] = hcnt[b], hcnt[a]
+    hg[a], hg[b] = hg[b], hg[a]
+    hidx[a], hidx[b] = hidx[b], hidx[a]
+
+
+@_jit
+def heap_push(H, size, f, nd, cnt, g, idx):
+    hf, hnd, hcnt, hg, hidx = H
+    k = size
+    hf[k] = f
+    hnd[k] = nd
+    hcnt[k] = cnt
+    hg[k] = g
+    hidx[k] = idx
+    while k > 0:
+        p = (k - 1) >> 1
+        if _less(hf, hnd, hcnt, k, p):
+            _swap(hf, hnd, hcnt, hg, hidx, k, p)
+            k = p
+        else:
+            break
+    return size + 1
+
+
+@_jit
+def heap_pop(H, size):
+    """Moves the smallest entry to position ``size - 1``; returns the new size."""
+    hf, hnd, hcnt, hg, hidx = H
+    last = size - 1
+    _swap(hf, hnd, hcnt, hg, hidx, 0, last)
+    k = 0
+    while True:
+        c = 2 * k + 1
+        if c >= last:
+            break
+        if c + 1 < last and _less(hf, hnd, hcnt, c + 1, c):
+            c += 1
+        if _less(hf, hnd, hcnt, c, k):
+            _swap(hf, hnd, hcnt, hg, hidx, c, k)
+            k = c
+        else:
+            break
+    return last
+
+
+@_jit
+def astar_run(P, S, H, n, best_cost, max_states, limit, dominate, out):
+    """exact.astar's main loop for at most ``limit`` expansions (see its docstring).
+
+    S: the search's tables (set table, states); H: the heap's five arrays; out: int64
+    counters [goal state, expanded, generated, nsets, nstates, heap size, counter] read and
+    written (the call resumes where the last one stopped). Returns a status code.
+    """
+    (slots, set_keys, set_head, st_set, st_d, st_t, st_g, st_par, st_part, st_dir, st_tool,
+     st_next) = S
+    own = P[10]
+    sv = P[11]
+    ti_start = P[12]
+    ti_tool = P[13]
+    ti_extra = P[14]
+    flags = P[27]
+    scal = P[28]
+    free_d = flags[3]
+    use_ws = flags[5]
+    cd = scal[0]
+    ct = scal[1]
+    ws = scal[2]
+    W = set_keys.shape[1]
+    nsets = out[3]
+    nstates = out[4]
+    size = out[5]
+    counter = out[6]
+    expanded = out[1]
+    generated = out[2]
+    mpart = np.empty(n, np.int64)
+    mstart = np.empty(n + 1, np.int64)
+    mdirs = np.empty(max(P[8].shape[0], 1), np.int64)
+    child = np.empty(W, np.uint64)
+    full_w = np.empty(W, np.uint64)
+    for w in range(W):
+        bitsn = min(64, n - 64 * w)
+        full_w[w] = np.uint64(0xFFFFFFFFFFFFFFFF) if bitsn == 64 else (np.uint64(1) << np.uint64(bitsn)) - np.uint64(1)
+    hf, hnd, hcnt, hg, hidx = H
+    status = RUNNING
+    done = 0
+    max_children = 0  # children of one expansion at most: (part, direction, tool) triples
+    for i in range(n):
+        max_children += (P[7][i + 1] - P[7][i]) * (ti_start[i + 1] - ti_start[i])
+    while True:
+        if size == 0:
+            status = EXHAUSTED
+            break
+        if done >= limit:
+            status = RUNNING
+            break
+        # room for every child of the next expansion
+        if (nstates + max_children > st_set.shape[0] or nsets + max_children > set_keys.shape[0]
+                or 2 * (nsets + max_children) > slots.shape[0] or size + max_children > hf.shape[0]):
+            status = GROW
+            break
+        size = heap_pop(H, size)
+        f = hf[size]
+        nd = hnd[size]
+        g = hg[size]
+        sidx = hidx[size]
+        if g > st_g[sidx] + EPS:
+            continue  # stale entry
+        if f >= best_cost - EPS:
+            size = 0
+            status = PROVEN
+            break
+        placed = set_keys[st_set[sidx]]
+        d = st_d[sidx]
+        t = st_t[sidx]
+        is_full = True
+        for w in range(W):
+            if placed[w] != full_w[w]:
+                is_full = False
+                break
+        if is_full:
+            out[0] = sidx
+            status = GOAL
+            break
+        expanded += 1
+        done += 1
+        if expanded % 64 == 0 and nstates > max_states:
+            cnt0 = 0
+            size = heap_push(H, size, f, nd, cnt0, g, sidx)
+            status = STATES
+            break
+        empty = True
+        for w in range(W):
+            if placed[w]:
+                empty = False
+                break
+        k = moves(P, placed, n, mpart, mstart, mdirs)
+        for mi in range(k):
+            i = mpart[mi]
+            base = own[i]
+            if use_ws and not empty:
+                tot = np.int64(0)
+                for j in range(n):
+                    if j != i and sv[i, j] != 0 and has_bit(placed, j):
+                        tot += sv[i, j]
+                base -= ws * tot
+            for w in range(W):
+                child[w] = placed[w]
+            child[i >> 6] |= np.uint64(1) << np.uint64(i & 63)
+            slot, cset = find_set(slots, set_keys, child)
+            dstop = mstart[mi] + 1 if free_d else mstart[mi + 1]
+            for q in range(mstart[mi], dstop):
+                a = mdirs[q]
+                c1 = base + (cd if d >= 0 and a != d else 0.0)
+                for r in range(ti_start[i], ti_start[i + 1]):
+                    tt = ti_tool[r]
+                    if tt < 0:
+                        c = c1
+                        ts = t
+                    else:
+                        c = c1 + ti_extra[r] + (ct if t >= 0 and tt != t else 0.0)
+                        ts = tt
+                    generated += 1
+                    g2 = g + c
+                    # the state (child, a, ts), and whether a label of the set dominates it
+                    found = -1
+                    skip = False
+                    if cset >= 0:
+                        e = set_head[cset]
+                        while e >= 0:
+                            if st_d[e] == a and st_t[e] == ts:
+                                found = e
+                                if st_g[e] <= g2 + EPS:
+                                    skip = True
+                                break
+                            e = st_next[e]
+                        if not skip and dominate:
+                            e = set_head[cset]
+                            while e >= 0:
+                                extra = (cd if st_d[e] != a else 0.0) + (ct if st_t[e] != ts else 0.0)
+                                if st_g[e] + extra <= g2 + EPS:
+                                    skip = True
+                                    break
+                                e = st_next[e]
+                    if skip:
+                        continue
+                    f2 = g2 + bound(P, child, a, ts)
+                    if f2 >= best_cost - EPS:
+                        continue
+                    if cset < 0:
+                        cset = nsets
+                        nsets += 1
+                        for w in range(W):
+                            set_keys[cset, w] = child[w]
+                        set_head[cset] = -1
+                        slots[slot] = cset
+                    if found < 0:
+                        found = nstates
+                        nstates += 1
+                        st_set[found] = cset
+                        st_d[found] = a
+                        st_t[found] = ts
+                        st_next[found] = -1
+                        # appended at the end of the set's list (a dict's insertion order)
+                        e = set_head[cset]
+                        if e < 0:
+                            set_head[cset] = found
+                        else:
+                            while st_next[e] >= 0:
+                                e = st_next[e]
+                            st_next[e] = found
+                    st_g[found] = g2
+                    st_par[found] = sidx
+                    st_part[found] = i
+                    st_dir[found] = a
+                    st_tool[found] = tt
+                    counter += 1
+                    size = heap_push(H, size, f2, nd - 1, counter, g2, found)
+    out[1] = expanded
+    out[2] = generated
+    out[3] = nsets
+    out[4] = nstates
+    out[5] = size
+    out[6] = counter
+    return status
