@@ -30,7 +30,7 @@ def test_help_does_not_import_heavy_libraries():
     code = (
         "import sys; from asmplan.cli.main import main\n"
         "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
-        "heavy = [m for m in ('trimesh', 'open3d', 'rerun', 'pxr', 'cascadio', 'fcl', 'manifold3d') if m in sys.modules]\n"
+        "heavy = [m for m in ('trimesh', 'open3d', 'rerun', 'pxr', 'cascadio', 'fcl', 'manifold3d', 'numba', 'llvmlite') if m in sys.modules]\n"
         "print('HEAVY', heavy)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout

@@ -1,0 +1,200 @@
+"""The compiled A* (planner/compiled.py, numba) against its Python reference: the same bound
+at every state, the same moves, the same search (states expanded and generated), the same
+optimum as brute force; the fallbacks when numba is absent or fails."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from asmplan.model import Model
+from asmplan.planner import Budget, Objective, Problem, solve
+from asmplan.planner import compiled as C
+from asmplan.planner.bounds import compile_problem
+from asmplan.planner.exact import astar
+from asmplan.planner.synthetic import random_model, random_product
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from planner_cases import models, optimum
+
+ROOT = Path(__file__).resolve().parent.parent
+K = C.kernels()
+needs_numba = pytest.mark.skipif(K is None, reason=f"compiled A* unavailable: {C.why_not()}")
+
+OBJECTIVES = [
+    Objective(),
+    Objective("time", tool_change_s=2.0, reorientation_s=3.0),
+    Objective("weighted", {"direction_changes": 1.0, "tool_changes": 0.5, "time": 0.1}),
+    Objective("weighted", {"direction_changes": 1.0, "tool_changes": 1.0, "stability": 0.5}),
+]
+
+
+def reachable(p: Problem, limit: int = 400) -> list[int]:
+    """Placed sets reachable from the empty set (breadth first, at most ``limit``)."""
+    seen, todo = {0}, [0]
+    while todo and len(seen) < limit:
+        s = todo.pop(0)
+        for i, _ in p.feasible_moves(s):
+            c = s | 1 << i
+            if c not in seen:
+                seen.add(c)
+                todo.append(c)
+    return sorted(seen)
+
+
+def same_bounds(p: Problem, obj: Objective, sets: list[int]) -> int:
+    cp = compile_problem(p, obj)
+    P = C.tables(p, cp)
+    D, T = len(p.direction_names), len(cp.tool_names)
+    checked = 0
+    for s in sets:
+        assert C.moves(K, P, p.n, s) == p.feasible_moves(s), s
+        for d in range(-1, D):
+            for t in range(-1, T):
+                want = cp.h(s, -1, d, t)
+                got = C.bound(K, P, p.n, s, d, t)
+                assert got == pytest.approx(want, abs=1e-9) or (got == want == float("inf")), (s, d, t)
+                checked += 1
+    return checked
+
+
+def same_search(p: Problem, obj: Objective, budget: Budget | None = None):
+    a = astar(p, obj, budget, engine="python")
+    b = astar(p, obj, budget, engine="compiled")
+    assert (b.expanded, b.generated) == (a.expanded, a.generated)
+    assert b.cost == pytest.approx(a.cost) and b.optimal == a.optimal
+    assert b.lower_bound == pytest.approx(a.lower_bound)
+    assert b.sequence == a.sequence and b.directions == a.directions and b.tools == a.tools
+    return a, b
+
+
+@needs_numba
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models(), st.sampled_from(range(len(OBJECTIVES))))
+def test_compiled_bound_moves_and_search_match_python_and_brute_force(p, k):
+    obj = OBJECTIVES[k]
+    cp = compile_problem(p, obj)
+    if C.unsupported(p, cp):
+        return
+    assert same_bounds(p, obj, reachable(p)) > 0
+    best = optimum(p, obj)
+    a, b = same_search(p, obj)
+    if best == float("inf"):
+        assert b.sequence is None
+        return
+    assert b.optimal and b.cost + obj.constant(p) == pytest.approx(best)
+
+
+@needs_numba
+@pytest.mark.parametrize("n", [12, 30, 40])
+def test_compiled_search_is_the_python_search_on_generated_models(n):
+    p = Problem.from_model(random_model(n, seed=1))
+    a, b = same_search(p, Objective())
+    assert b.optimal
+    if n == 40:  # the scale table's instance: optimum 27 (docs/planner.md)
+        assert (b.cost, b.expanded, b.generated) == (27.0, 8486, 126908)
+
+
+@needs_numba
+def test_compiled_search_on_more_than_64_parts_under_a_state_budget():
+    # 70 and 130 parts: bitsets of two and three words; blocking and liaison (random_product)
+    for n in (70, 130):
+        p = Problem.from_model(random_product(n, seed=1))
+        obj = Objective()
+        assert same_bounds(p, obj, reachable(p, 60)) > 0
+        a, b = same_search(p, obj, Budget(max_states=3000))
+        assert b.sequence is not None and p.is_feasible(b.sequence)
+        assert not b.optimal and b.lower_bound <= b.cost
+
+
+@needs_numba
+def test_motor_drive_compiled_is_seed_000s_optimum():
+    # seed 000 Table 1-2: the proven optimum has 4 direction and 8 tool changes (cost 6.0 at w = 0.5)
+    p = Problem.from_model(Model.load(ROOT / "samples" / "motor_drive" / "model.json"))
+    o = Objective("weighted", {"direction_changes": 0.5, "tool_changes": 0.5})
+    a, b = same_search(p, o)
+    r = solve(p, o, "exact", params={"engine": "compiled"})
+    assert r.optimal and r.evaluation.cost == pytest.approx(6.0)
+    assert (r.evaluation.totals["direction_changes"], r.evaluation.totals["tool_changes"]) == (4, 8)
+
+
+def test_unsupported_features_say_why():
+    p = Problem.from_model(random_model(8, seed=2, task_times=True))
+    assert C.unsupported(p, compile_problem(p, Objective())) == ""
+    lv = Objective("weighted", {"direction_changes": 1.0, "levels": 1.0})
+    assert C.unsupported(p, compile_problem(p, lv)) == "the levels term"
+    assert C.use_compiled(p, compile_problem(p, lv), "compiled") is None
+
+
+def test_engine_option_is_checked():
+    from asmplan.errors import OptionError
+
+    p = Problem.from_model(random_model(5, seed=0))
+    with pytest.raises(OptionError, match="unknown engine 'fast'"):
+        solve(p, Objective(), "exact", params={"engine": "fast"})
+
+
+def test_failed_compile_falls_back_to_the_python_search(monkeypatch):
+    p = Problem.from_model(random_model(25, seed=3))
+    want = astar(p, Objective(), engine="python")
+
+    def broken(_K):
+        raise RuntimeError("simulated compile failure")
+
+    C.reset()
+    monkeypatch.setattr(C, "_selfcheck", broken)
+    try:
+        assert C.kernels() is None and "simulated compile failure" in C.why_not()
+        got = astar(p, Objective(), engine="compiled")
+    finally:
+        C.reset()
+    assert (got.cost, got.sequence, got.expanded) == (want.cost, want.sequence, want.expanded)
+
+
+@pytest.mark.parametrize("how", ["no numba", "switched off"])
+def test_without_numba_the_planner_gives_the_same_plan(how):
+    code = (
+        "import sys, json\n"
+        + ("sys.modules['numba'] = None\n" if how == "no numba" else "")
+        + "from asmplan.planner import Objective, Problem, solve, compiled\n"
+        "from asmplan.planner.synthetic import random_model\n"
+        "p = Problem.from_model(random_model(30, seed=1))\n"
+        "r = solve(p, Objective(), 'exact', params={'engine': 'compiled'})\n"
+        "print(json.dumps([compiled.kernels() is None, compiled.why_not(), r.sequence, r.evaluation.cost, r.optimal]))\n"
+    )
+    env = None
+    if how == "switched off":
+        import os
+
+        env = dict(os.environ, ASMPLAN_COMPILED="0")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    off, why, seq, cost, optimal = json.loads(out.stdout.strip().splitlines()[-1])
+    assert off and why
+    p = Problem.from_model(random_model(30, seed=1))
+    ref = astar(p, Objective(), engine="python")
+    assert (seq, cost, optimal) == (ref.sequence, ref.cost, True)
+
+
+def test_auto_loads_the_kernels_only_for_large_problems_with_time_left():
+    import time
+
+    small = Problem.from_model(random_model(C.AUTO_MIN_N - 1, seed=1))
+    big = Problem.from_model(random_model(C.AUTO_MIN_N, seed=1))
+    cps, cpb = compile_problem(small, Objective()), compile_problem(big, Objective())
+    C.reset()  # as in a fresh process: the kernels not loaded yet
+    try:
+        assert C.use_compiled(small, cps, "auto") is None
+        assert C.use_compiled(big, cpb, "auto", time.perf_counter() + 0.2) is None
+        assert C.use_compiled(big, cpb, "python") is None
+        if K is not None:
+            assert C.use_compiled(big, cpb, "auto") is K  # the bootstrap warmed the cache
+            assert C.use_compiled(small, cps, "auto") is K  # loaded now: used at any size
+    finally:
+        C.reset()
+        C.kernels()
+    np.testing.assert_equal(C.words(1 << 70 | 5, 2), np.array([5, 64], dtype=np.uint64))
+    assert C.to_int(C.words(1 << 70 | 5, 2)) == 1 << 70 | 5
