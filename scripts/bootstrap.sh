@@ -68,15 +68,11 @@ if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   .venv/bin/python scripts/check_lock.py --lock "$lock" --python .venv/bin/python
   echo "$want" > "$stamp"
 fi
-# numba's on-disk cache of the exact planner's compiled A* (planner/_kernels.py): compiled
-# once here (5-10 s), so no planning run or test pays for it; again whenever that file
-# changes. Without it planning still works (the Python search runs, same answers).
-kstamp=.venv/.asmplan-kernels
-kwant=$(cat "$stamp" planner/_kernels.py | sha256sum | cut -d' ' -f1)
-if [ "$(cat "$kstamp" 2>/dev/null)" != "$kwant" ]; then
-  if .venv/bin/python -m asmplan.planner.compiled --warm >&2; then
-    echo "$kwant" > "$kstamp"
-  else
+# numba's on-disk cache of the exact planner's compiled A* (planner/_kernels.py, next to it in
+# planner/__pycache__): compiled here (5-10 s) whenever it is not there or is stale (numba
+# keys it by the file's contents and the CPU), so no planning run or test pays for it; a
+# check otherwise (0.5 s). Without it planning still works (the Python search runs, same answers).
+if ! .venv/bin/python -c 'import sys; from asmplan.planner.compiled import cache_ready; sys.exit(0 if cache_ready() else 1)' 2>/dev/null; then
+  .venv/bin/python -m asmplan.planner.compiled --warm >&2 ||
     echo "bootstrap: the compiled A* is unavailable; the exact planner runs its Python search" >&2
-  fi
 fi
