@@ -15,13 +15,19 @@ import numba as nb
 import numpy as np
 
 
-def _jit(fn):
+def _jit(fn, **kw):
     """``numba.njit(cache=True)``; without caching when no cache folder is writable (numba
     refuses to cache then: the kernels compile in every process instead)."""
     try:
-        return nb.njit(cache=True, nogil=True)(fn)
+        return nb.njit(cache=True, nogil=True, **kw)(fn)
     except RuntimeError:  # "cannot cache function ...: no locator available"
-        return nb.njit(nogil=True)(fn)
+        return nb.njit(nogil=True, **kw)(fn)
+
+
+def _inline(fn):
+    """A small helper, inlined into its callers (a call that passes arrays or the tables
+    tuple costs reference counting: it made the move generator 4x slower)."""
+    return _jit(fn, inline="always")
 
 
 EPS = 1e-9  # as exact.EPS
@@ -36,30 +42,39 @@ STATES = 4  # the state budget was exceeded
 GROW = 5  # the tables are too small for the next expansion: grow them and call again
 
 
-@_jit
+@_inline
 def has_bit(x, i):
     return (x[i >> 6] >> np.uint64(i & 63)) & np.uint64(1) != 0
 
 
-@_jit
-def meets(a, b):
-    """Whether the bitsets ``a`` and ``b`` share a bit."""
-    for w in range(a.shape[0]):
-        if a[w] & b[w]:
+@_inline
+def meets(A, r, b):
+    """Whether the bitset row ``A[r]`` and the bitset ``b`` share a bit."""
+    for w in range(b.shape[0]):
+        if A[r, w] & b[w]:
             return True
     return False
 
 
-@_jit
-def within(a, b):
-    """Whether every bit of ``a`` is in ``b``."""
-    for w in range(a.shape[0]):
-        if a[w] & ~b[w]:
+@_inline
+def meets3(B, a, r, b):
+    """Whether ``B[a, r]`` and ``b`` share a bit."""
+    for w in range(b.shape[0]):
+        if B[a, r, w] & b[w]:
+            return True
+    return False
+
+
+@_inline
+def within(A, r, b):
+    """Whether every bit of the row ``A[r]`` is in ``b``."""
+    for w in range(b.shape[0]):
+        if A[r, w] & ~b[w]:
             return False
     return True
 
 
-@_jit
+@_inline
 def chain_count(parts, start, stop, masks, placed):
     """bounds._chain_count: (changes, item set of the first unplaced part) of one chain."""
     inter = np.int64(-1)
@@ -81,39 +96,44 @@ def chain_count(parts, start, stop, masks, placed):
     return cnt, first
 
 
-@_jit
-def bound(P, placed, d, t):
-    """Compiled.h(placed, -1, d, t) (set_info + the direction and tool terms): the lower
-    bound on the cost still to come; inf for a dead end."""
-    (pred, or_start, or_masks, liaison, support, toolblock, block, allowed_start, allowed_dirs,
-     can_start, own, sv, ti_start, ti_tool, ti_extra, base_lb, dir_order, dopt_start, dopt_bit,
-     dopt_mask, tool_order, tool_mask, dch_start, dch_parts, tch_start, tch_parts, dir_masks,
-     flags, scal) = P
+@_inline
+def set_info(P, placed, dcnt, dfirst, tcnt, tfirst):
+    """Compiled.set_info: the bound's data of a placed set, (dead end, least own costs,
+    direction family size, its directions, tool family size, its tools); the chains'
+    counts and first item sets go into dcnt, dfirst, tcnt, tfirst."""
+    base_lb = P[15]
+    dir_order = P[16]
+    dopt_start = P[17]
+    dopt_bit = P[18]
+    dopt_mask = P[19]
+    tool_order = P[20]
+    tool_mask = P[21]
+    toolblock = P[5]
+    flags = P[27]
     use_tb = flags[2]
     want_d = flags[4]
-    cd = scal[0]
-    ct = scal[1]
+    ct = P[28][1]
     lb = 0.0
     kd = 0
     ud = np.int64(0)
+    kt = 0
+    ut = np.int64(0)
     for i in dir_order:
         if has_bit(placed, i):
             continue
         lb += base_lb[i]
-        if use_tb and meets(toolblock[i], placed):
-            return INF  # its fastening tool can never get in again
+        if use_tb and meets(toolblock, i, placed):
+            return True, lb, kd, ud, kt, ut  # its fastening tool can never get in again
         if want_d:
             m = np.int64(0)
             for k in range(dopt_start[i], dopt_start[i + 1]):
-                if not meets(dopt_mask[k], placed):
+                if not meets(dopt_mask, k, placed):
                     m |= dopt_bit[k]
             if m == 0:
-                return INF  # blocking only grows: it can never go in
+                return True, lb, kd, ud, kt, ut  # blocking only grows: it can never go in
             if m & ud == 0:
                 ud |= m
                 kd += 1
-    kt = 0
-    ut = np.int64(0)
     if ct > 0:
         for i in tool_order:
             if not has_bit(placed, i):
@@ -121,21 +141,35 @@ def bound(P, placed, d, t):
                 if m & ut == 0:
                     ut |= m
                     kt += 1
-    nd = dch_start.shape[0] - 1
+    dch_start = P[22]
+    for c in range(dch_start.shape[0] - 1):
+        dcnt[c], dfirst[c] = chain_count(P[23], dch_start[c], dch_start[c + 1], P[26], placed)
+    tch_start = P[24]
+    for c in range(tch_start.shape[0] - 1):
+        tcnt[c], tfirst[c] = chain_count(P[25], tch_start[c], tch_start[c + 1], tool_mask, placed)
+    return False, lb, kd, ud, kt, ut
+
+
+@_inline
+def finish(P, lb, kd, ud, kt, ut, dcnt, dfirst, tcnt, tfirst, d, t):
+    """Compiled.h's direction and tool terms from :func:`set_info`'s data, for (d, t)."""
+    cd = P[28][0]
+    ct = P[28][1]
+    nd = P[22].shape[0] - 1
     if kd or nd > 0:
         v = kd - 1 if d < 0 or (ud >> d) & 1 else kd
         for c in range(nd):
-            cnt, first = chain_count(dch_parts, dch_start[c], dch_start[c + 1], dir_masks, placed)
-            w = cnt + (1 if d >= 0 and first != 0 and (first >> d) & 1 == 0 else 0)
+            first = dfirst[c]
+            w = dcnt[c] + (1 if d >= 0 and first != 0 and (first >> d) & 1 == 0 else 0)
             if w > v:
                 v = w
         lb += cd * max(v, 0)
-    nt = tch_start.shape[0] - 1
+    nt = P[24].shape[0] - 1
     if kt or nt > 0:
         v = kt - 1 if t < 0 or (ut >> t) & 1 else kt
         for c in range(nt):
-            cnt, first = chain_count(tch_parts, tch_start[c], tch_start[c + 1], tool_mask, placed)
-            w = cnt + (1 if t >= 0 and first != 0 and (first >> t) & 1 == 0 else 0)
+            first = tfirst[c]
+            w = tcnt[c] + (1 if t >= 0 and first != 0 and (first >> t) & 1 == 0 else 0)
             if w > v:
                 v = w
         lb += ct * max(v, 0)
@@ -143,34 +177,51 @@ def bound(P, placed, d, t):
 
 
 @_jit
-def part_ok(P, placed, i):
+def bound(P, placed, d, t):
+    """Compiled.h(placed, -1, d, t) (set_info + the direction and tool terms): the lower
+    bound on the cost still to come; inf for a dead end."""
+    dcnt = np.zeros(max(P[22].shape[0] - 1, 1), np.int64)
+    dfirst = np.zeros_like(dcnt)
+    tcnt = np.zeros(max(P[24].shape[0] - 1, 1), np.int64)
+    tfirst = np.zeros_like(tcnt)
+    dead, lb, kd, ud, kt, ut = set_info(P, placed, dcnt, dfirst, tcnt, tfirst)
+    if dead:
+        return INF
+    return finish(P, lb, kd, ud, kt, ut, dcnt, dfirst, tcnt, tfirst, d, t)
+
+
+@_inline
+def part_ok(pred, or_start, or_masks, liaison, support, toolblock, flags, placed, i):
     """Problem._part_ok without gravity (placed not empty)."""
-    pred = P[0]
-    or_start = P[1]
-    or_masks = P[2]
-    flags = P[27]
-    if not within(pred[i], placed):
+    if not within(pred, i, placed):
         return False
     for g in range(or_start[i], or_start[i + 1]):
-        if not meets(or_masks[g], placed):
+        if not meets(or_masks, g, placed):
             return False
-    if flags[0] and not meets(P[3][i], placed):
+    if flags[0] and not meets(liaison, i, placed):
         return False
-    if flags[1] and not meets(P[4][i], placed):
+    if flags[1] and not meets(support, i, placed):
         return False
-    if flags[2] and meets(P[5][i], placed):
+    if flags[2] and meets(toolblock, i, placed):
         return False
     return True
 
 
-@_jit
+@_inline
 def moves(P, placed, n, out_part, out_start, out_dirs):
     """Problem.feasible_moves: fills out_part[k], out_dirs[out_start[k]:out_start[k + 1]];
     returns the number of moves."""
+    pred = P[0]
+    or_start = P[1]
+    or_masks = P[2]
+    liaison = P[3]
+    support = P[4]
+    toolblock = P[5]
     block = P[6]
     allowed_start = P[7]
     allowed_dirs = P[8]
     can_start = P[9]
+    flags = P[27]
     empty = True
     for w in range(placed.shape[0]):
         if placed[w]:
@@ -189,12 +240,12 @@ def moves(P, placed, n, out_part, out_start, out_dirs):
                 out_dirs[q] = allowed_dirs[j]
                 q += 1
         else:
-            if not part_ok(P, placed, i):
+            if not part_ok(pred, or_start, or_masks, liaison, support, toolblock, flags, placed, i):
                 continue
             q0 = q
             for j in range(allowed_start[i], allowed_start[i + 1]):
                 a = allowed_dirs[j]
-                if not meets(block[a, i], placed):
+                if not meets3(block, a, i, placed):
                     out_dirs[q] = a
                     q += 1
             if q == q0:
@@ -205,7 +256,7 @@ def moves(P, placed, n, out_part, out_start, out_dirs):
     return k
 
 
-@_jit
+@_inline
 def _hash(key):
     h = np.uint64(0x9E3779B97F4A7C15)
     for w in range(key.shape[0]):
@@ -214,7 +265,7 @@ def _hash(key):
     return h
 
 
-@_jit
+@_inline
 def find_set(slots, set_keys, key):
     """(slot, set index or -1) of the placed set ``key`` in the open-addressing table."""
     mask = slots.shape[0] - 1
@@ -242,7 +293,7 @@ def rehash(slots, set_keys, nsets):
         slots[s] = j
 
 
-@_jit
+@_inline
 def _less(hf, hnd, hcnt, a, b):
     """Heap order of entries a and b: (f, negative depth, counter), as exact.astar's tuples."""
     if hf[a] != hf[b]:
@@ -252,7 +303,7 @@ def _less(hf, hnd, hcnt, a, b):
     return hcnt[a] < hcnt[b]
 
 
-@_jit
+@_inline
 def _swap(hf, hnd, hcnt, hg, hidx, a, b):
     hf[a], hf[b] = hf[b], hf[a]
     hnd[a], hnd[b] = hnd[b], hnd[a]
@@ -261,7 +312,7 @@ def _swap(hf, hnd, hcnt, hg, hidx, a, b):
     hidx[a], hidx[b] = hidx[b], hidx[a]
 
 
-@_jit
+@_inline
 def heap_push(H, size, f, nd, cnt, g, idx):
     hf, hnd, hcnt, hg, hidx = H
     k = size
@@ -280,7 +331,7 @@ def heap_push(H, size, f, nd, cnt, g, idx):
     return size + 1
 
 
-@_jit
+@_inline
 def heap_pop(H, size):
     """Moves the smallest entry to position ``size - 1``; returns the new size."""
     hf, hnd, hcnt, hg, hidx = H
@@ -334,6 +385,16 @@ def astar_run(P, S, H, n, best_cost, max_states, limit, dominate, out):
     mstart = np.empty(n + 1, np.int64)
     mdirs = np.empty(max(P[8].shape[0], 1), np.int64)
     child = np.empty(W, np.uint64)
+    dcnt = np.zeros(max(P[22].shape[0] - 1, 1), np.int64)
+    dfirst = np.zeros_like(dcnt)
+    tcnt = np.zeros(max(P[24].shape[0] - 1, 1), np.int64)
+    tfirst = np.zeros_like(tcnt)
+    dead = False
+    lb = 0.0
+    kd = 0
+    kt = 0
+    ud = np.int64(0)
+    ut = np.int64(0)
     full_w = np.empty(W, np.uint64)
     for w in range(W):
         bitsn = min(64, n - 64 * w)
@@ -405,6 +466,7 @@ def astar_run(P, S, H, n, best_cost, max_states, limit, dominate, out):
                 child[w] = placed[w]
             child[i >> 6] |= np.uint64(1) << np.uint64(i & 63)
             slot, cset = find_set(slots, set_keys, child)
+            have_info = False  # the child set's bound data, computed at its first use
             dstop = mstart[mi] + 1 if free_d else mstart[mi + 1]
             for q in range(mstart[mi], dstop):
                 a = mdirs[q]
@@ -441,7 +503,12 @@ def astar_run(P, S, H, n, best_cost, max_states, limit, dominate, out):
                                 e = st_next[e]
                     if skip:
                         continue
-                    f2 = g2 + bound(P, child, a, ts)
+                    if not have_info:
+                        dead, lb, kd, ud, kt, ut = set_info(P, child, dcnt, dfirst, tcnt, tfirst)
+                        have_info = True
+                    if dead:
+                        continue
+                    f2 = g2 + finish(P, lb, kd, ud, kt, ut, dcnt, dfirst, tcnt, tfirst, a, ts)
                     if f2 >= best_cost - EPS:
                         continue
                     if cset < 0:
