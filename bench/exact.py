@@ -4,7 +4,14 @@ Prints tables (medians of repeated runs). Baselines are measured in the same run
 the motor drive's brute force (enumerate every feasible sequence and score it)
 and, when registered, seed 000's GA with its defaults.
 
+``--engines`` prints instead the compiled A* (numba, planner/compiled.py) against the
+Python search it mirrors: medians of ``--repeats`` runs of the exact planner each way on
+generated models, the 34-part gearbox, a block grid and the samples, the ratio, and
+whether both give the same cost and states; then the kernels' compile time in a fresh
+process with an empty cache (cold) and their load time from that cache (warm).
+
 Usage: .venv/bin/python bench/exact.py [--quick]
+       .venv/bin/python bench/exact.py --engines [--repeats 7]
 """
 
 from __future__ import annotations
@@ -270,10 +277,91 @@ def bench_grid(dims: list[tuple[int, int, int]], time_s: float) -> None:
     print()
 
 
+# ------------------------------------------------ compiled vs Python
+def engine_cases() -> list[tuple[str, Problem, Objective, Budget]]:
+    from asmplan.planner.synthetic import random_model, random_product
+
+    w = Objective("weighted")
+    out = [(f"random_model({n}, seed=1)", Problem.from_model(random_model(n, seed=1)), Objective(), Budget())
+           for n in (20, 30, 40)]
+    out.append(("random_model(50, seed=1), 200k states", Problem.from_model(random_model(50, seed=1)), Objective(),
+                Budget(max_states=200_000)))
+    out.append(("random_product(20, seed=1)", Problem.from_model(random_product(20, seed=1)), Objective(), Budget()))
+    out.append(("random_product(100, seed=1), 20k states", Problem.from_model(random_product(100, seed=1)),
+                Objective(), Budget(max_states=20_000)))
+    out.append(("gearbox34 (dc + tc)", Problem.from_model(gearbox34()), w, Budget()))
+    out.append(("grid 3x3x2 (blocking)", Problem.from_model(grid(3, 3, 2, 0)), w, Budget()))
+    for path in sorted((ROOT / "samples").glob("*/model.json")):
+        name = path.parent.name
+        form = {"motor_drive": "seed000", "gearbox_tasks": "time"}.get(name, "weighted")
+        out.append((f"{name} ({form})", Problem.from_model(Model.load(path)), Objective(form=form), Budget()))
+    return out
+
+
+def bench_engines(repeats: int) -> None:
+    from asmplan.planner import compiled
+    from asmplan.planner.bounds import compile_problem
+    from asmplan.planner.exact import astar
+
+    t0 = time.perf_counter()
+    K = compiled.kernels()
+    load = time.perf_counter() - t0
+    if K is None:
+        print(f"compiled A* unavailable: {compiled.why_not()}")
+        return
+    print(f"Exact planner (A*), Python search vs compiled (numba), medians of {repeats} runs (wall s, this process;"
+          f" kernels loaded first: {load:.2f} s)")
+    rows = []
+    for label, p, o, b in engine_cases():
+        why = compiled.unsupported(p, compile_problem(p, o))
+        tp, rp = median_time(lambda p=p, o=o, b=b: astar(p, o, b, engine="python"), repeats)
+        if why:
+            rows.append([label, p.n, rp.expanded, f"{tp:.4f}", f"- ({why})", "-", "-"])
+            continue
+        tc, rc = median_time(lambda p=p, o=o, b=b: astar(p, o, b, engine="compiled"), repeats)
+        same = (rc.cost == rp.cost and rc.expanded == rp.expanded and rc.sequence == rp.sequence
+                and rc.lower_bound == rp.lower_bound)
+        proven = "proven" if rc.optimal else f"bound {rc.lower_bound:g}"
+        rows.append([label, p.n, rc.expanded, f"{tp:.4f}", f"{tc:.4f}", f"{tp / tc:.1f}",
+                     f"{same} ({rc.cost:g}, {proven})"])
+        print(table(rows[-1:], ENGINE_HEAD).splitlines()[-1], file=sys.stderr)
+    print(table(rows, ENGINE_HEAD))
+    print()
+    bench_compile_times()
+
+
+ENGINE_HEAD = ["problem", "n", "expanded", "Python s", "compiled s", "ratio", "same answer (cost)"]
+
+
+def bench_compile_times() -> None:
+    """The kernels' compile time with an empty cache, then their load time from it, each in a
+    fresh process (import numba, compile or load, the self-check)."""
+    import os
+    import subprocess
+    import tempfile
+
+    code = ("import time; t = time.perf_counter(); from asmplan.planner import compiled; "
+            "assert compiled.kernels() is not None, compiled.why_not(); print(time.perf_counter() - t)")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        times = []
+        for _ in range(3):
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            times.append(float(out.stdout.strip().splitlines()[-1]))
+    print("Compiled kernels in a fresh process (numba import + compile or load + self-check), NUMBA_CACHE_DIR empty:")
+    print(f"cold (compile, writes the cache): {times[0]:.2f} s; warm (load from the cache): "
+          f"{times[1]:.2f} s, {times[2]:.2f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
+    ap.add_argument("--engines", action="store_true", help="compiled A* against the Python search")
+    ap.add_argument("--repeats", type=int, default=7, help="runs per engine and problem (--engines)")
     args = ap.parse_args()
+    if args.engines:
+        bench_engines(args.repeats)
+        return
     rep = 5 if args.quick else 21
     bench_motor(rep)
     bench_gearbox(1 if args.quick else 3)
