@@ -19,9 +19,9 @@ def _jit(fn, **kw):
     """``numba.njit(cache=True)``; without caching when no cache folder is writable (numba
     refuses to cache then: the kernels compile in every process instead)."""
     try:
-        return nb.njit(cache=True, nogil=True, **kw)(fn)
+        return nb.njit(cache=True, **kw)(fn)
     except RuntimeError:  # "cannot cache function ...: no locator available"
-        return nb.njit(nogil=True, **kw)(fn)
+        return nb.njit(**kw)(fn)
 
 
 def _inline(fn):
@@ -547,3 +547,259 @@ def astar_run(P, S, H, n, best_cost, max_states, limit, dominate, out):
     out[5] = size
     out[6] = counter
     return status
+
+
+@_inline
+def _add_set(slots, keys, nkeys, key):
+    """Insert ``key`` into the open-addressing set (slots, keys); the new count. The caller
+    keeps the load at most one half."""
+    s, j = find_set(slots, keys, key)
+    if j < 0:
+        for w in range(key.shape[0]):
+            keys[nkeys, w] = key[w]
+        slots[s] = nkeys
+        nkeys += 1
+    return nkeys
+
+
+@_inline
+def _before(pf, pi, pa, pgen, x, y):
+    """The dive's child order: (f, part, direction), then generation order (a stable sort)."""
+    if pf[x] != pf[y]:
+        return pf[x] < pf[y]
+    if pi[x] != pi[y]:
+        return pi[x] < pi[y]
+    if pa[x] != pa[y]:
+        return pa[x] < pa[y]
+    return pgen[x] < pgen[y]
+
+
+@_jit
+def dive(P, start, d0, t0, g0, n, node_limit, bound_cost, deadline, lazy, prune_dead, path):
+    """exact._dive: depth-first completion from (start, d0, t0) at cost g0, children cheapest
+    bound first (``lazy``: cheapest step first, the bound only for the child entered),
+    placed sets without completion remembered when ``prune_dead``. Returns (found, cost,
+    steps): the steps' (part, direction, tool) in path[:steps]. ``deadline`` (perf_counter
+    seconds, < 0: none) is looked at every 8 nodes, as the Python dive does."""
+    own = P[10]
+    sv = P[11]
+    ti_start = P[12]
+    ti_tool = P[13]
+    ti_extra = P[14]
+    flags = P[27]
+    scal = P[28]
+    free_d = flags[3]
+    use_ws = flags[5]
+    cd = scal[0]
+    ct = scal[1]
+    ws = scal[2]
+    W = start.shape[0]
+    full_w = np.empty(W, np.uint64)
+    for w in range(W):
+        bitsn = min(64, n - 64 * w)
+        full_w[w] = np.uint64(0xFFFFFFFFFFFFFFFF) if bitsn == 64 else (np.uint64(1) << np.uint64(bitsn)) - np.uint64(1)
+    mpart = np.empty(n, np.int64)
+    mstart = np.empty(n + 1, np.int64)
+    mdirs = np.empty(max(P[8].shape[0], 1), np.int64)
+    dcnt = np.zeros(max(P[22].shape[0] - 1, 1), np.int64)
+    dfirst = np.zeros_like(dcnt)
+    tcnt = np.zeros(max(P[24].shape[0] - 1, 1), np.int64)
+    tfirst = np.zeros_like(tcnt)
+    max_children = 0
+    for i in range(n):
+        max_children += (P[7][i + 1] - P[7][i]) * (ti_start[i + 1] - ti_start[i])
+    # the stack: one level per step taken, children of every level in one pool
+    depth_cap = n + 2
+    sp = np.zeros((depth_cap, W), np.uint64)
+    sd = np.zeros(depth_cap, np.int64)
+    stt = np.zeros(depth_cap, np.int64)
+    sg = np.zeros(depth_cap, np.float64)
+    slo = np.zeros(depth_cap, np.int64)
+    shi = np.zeros(depth_cap, np.int64)
+    spos = np.zeros(depth_cap, np.int64)
+    cap = 4 * max_children + 16
+    pf = np.zeros(cap, np.float64)
+    pc = np.zeros(cap, np.float64)
+    pi = np.zeros(cap, np.int64)
+    pa = np.zeros(cap, np.int64)
+    ptt = np.zeros(cap, np.int64)
+    pts = np.zeros(cap, np.int64)
+    pgen = np.zeros(cap, np.int64)
+    dslots = np.full(64, -1, np.int64)
+    dkeys = np.zeros((32, W), np.uint64)
+    ndead = 0
+    child = np.empty(W, np.uint64)
+    # level 0: the start
+    for w in range(W):
+        sp[0, w] = start[w]
+    sd[0] = d0
+    stt[0] = t0
+    sg[0] = g0
+    top = 0
+    fill = True  # the children of level ``top`` are still to be generated
+    nodes = 0
+    while top >= 0:
+        placed = sp[top]
+        g = sg[top]
+        if fill:
+            fill = False
+            lo = shi[top - 1] if top > 0 else 0
+            if lo + max_children > pf.shape[0]:  # room for this level's children
+                ncap = 2 * (lo + max_children)
+                pf2 = np.zeros(ncap, np.float64)
+                pc2 = np.zeros(ncap, np.float64)
+                pi2 = np.zeros(ncap, np.int64)
+                pa2 = np.zeros(ncap, np.int64)
+                ptt2 = np.zeros(ncap, np.int64)
+                pts2 = np.zeros(ncap, np.int64)
+                pgen2 = np.zeros(ncap, np.int64)
+                pf2[:lo] = pf[:lo]
+                pc2[:lo] = pc[:lo]
+                pi2[:lo] = pi[:lo]
+                pa2[:lo] = pa[:lo]
+                ptt2[:lo] = ptt[:lo]
+                pts2[:lo] = pts[:lo]
+                pgen2[:lo] = pgen[:lo]
+                pf, pc, pi, pa, ptt, pts, pgen = pf2, pc2, pi2, pa2, ptt2, pts2, pgen2
+            q = lo
+            d = sd[top]
+            t = stt[top]
+            empty = True
+            for w in range(W):
+                if placed[w]:
+                    empty = False
+                    break
+            k = moves(P, placed, n, mpart, mstart, mdirs)
+            for mi in range(k):
+                i = mpart[mi]
+                base = own[i]
+                if use_ws and not empty:
+                    tot = np.int64(0)
+                    for j in range(n):
+                        if j != i and sv[i, j] != 0 and has_bit(placed, j):
+                            tot += sv[i, j]
+                    base -= ws * tot
+                for w in range(W):
+                    child[w] = placed[w]
+                child[i >> 6] |= np.uint64(1) << np.uint64(i & 63)
+                if ndead > 0:
+                    _, j = find_set(dslots, dkeys, child)
+                    if j >= 0:
+                        continue
+                have_info = False
+                dead = False
+                lb = 0.0
+                kd = 0
+                kt = 0
+                ud = np.int64(0)
+                ut = np.int64(0)
+                dstop = mstart[mi] + 1 if free_d else mstart[mi + 1]
+                for qq in range(mstart[mi], dstop):
+                    a = mdirs[qq]
+                    c1 = base + (cd if d >= 0 and a != d else 0.0)
+                    for r in range(ti_start[i], ti_start[i + 1]):
+                        tt = ti_tool[r]
+                        if tt < 0:
+                            c = c1
+                            ts = t
+                        else:
+                            c = c1 + ti_extra[r] + (ct if t >= 0 and tt != t else 0.0)
+                            ts = tt
+                        if lazy:
+                            f = c
+                        else:
+                            if not have_info:
+                                dead, lb, kd, ud, kt, ut = set_info(P, child, dcnt, dfirst, tcnt, tfirst)
+                                have_info = True
+                            if dead:
+                                continue
+                            f = g + c + finish(P, lb, kd, ud, kt, ut, dcnt, dfirst, tcnt, tfirst, a, ts)
+                            if not f < bound_cost - EPS:
+                                continue
+                        pf[q] = f
+                        pc[q] = c
+                        pi[q] = i
+                        pa[q] = a
+                        ptt[q] = tt
+                        pts[q] = ts
+                        pgen[q] = q
+                        q += 1
+            # insertion sort of this level's children (a handful to a few hundred)
+            for x in range(lo + 1, q):
+                y = x
+                while y > lo and _before(pf, pi, pa, pgen, y, y - 1):
+                    pf[y], pf[y - 1] = pf[y - 1], pf[y]
+                    pc[y], pc[y - 1] = pc[y - 1], pc[y]
+                    pi[y], pi[y - 1] = pi[y - 1], pi[y]
+                    pa[y], pa[y - 1] = pa[y - 1], pa[y]
+                    ptt[y], ptt[y - 1] = ptt[y - 1], ptt[y]
+                    pts[y], pts[y - 1] = pts[y - 1], pts[y]
+                    pgen[y], pgen[y - 1] = pgen[y - 1], pgen[y]
+                    y -= 1
+            slo[top] = lo
+            shi[top] = q
+            spos[top] = lo
+        is_full = True
+        for w in range(W):
+            if placed[w] != full_w[w]:
+                is_full = False
+                break
+        if is_full:
+            return True, g, top
+        if spos[top] >= shi[top]:  # every child tried: back up
+            if prune_dead:
+                if 2 * (ndead + 1) > dslots.shape[0]:
+                    dk2 = np.zeros((2 * dkeys.shape[0], W), np.uint64)
+                    dk2[:ndead] = dkeys[:ndead]
+                    dkeys = dk2
+                    dslots = np.full(2 * dslots.shape[0], -1, np.int64)
+                    rehash(dslots, dkeys, ndead)
+                ndead = _add_set(dslots, dkeys, ndead, placed)
+            top -= 1
+            continue
+        x = spos[top]
+        spos[top] = x + 1
+        nodes += 1
+        if nodes > node_limit:
+            return False, INF, 0
+        if deadline >= 0 and nodes % 8 == 0:
+            with nb.objmode(now="float64"):
+                now = _perf_counter()
+            if now > deadline:
+                return False, INF, 0
+        i = pi[x]
+        a = pa[x]
+        c = pc[x]
+        ts = pts[x]
+        for w in range(W):
+            child[w] = placed[w]
+        child[i >> 6] |= np.uint64(1) << np.uint64(i & 63)
+        if lazy:
+            f = g + c + bound(P, child, a, ts)
+            if not f < bound_cost - EPS:
+                if not np.isfinite(f) and prune_dead:
+                    if 2 * (ndead + 1) > dslots.shape[0]:
+                        dk2 = np.zeros((2 * dkeys.shape[0], W), np.uint64)
+                        dk2[:ndead] = dkeys[:ndead]
+                        dkeys = dk2
+                        dslots = np.full(2 * dslots.shape[0], -1, np.int64)
+                        rehash(dslots, dkeys, ndead)
+                    ndead = _add_set(dslots, dkeys, ndead, child)
+                continue
+        path[top, 0] = i
+        path[top, 1] = a
+        path[top, 2] = ptt[x]
+        top += 1
+        for w in range(W):
+            sp[top, w] = child[w]
+        sd[top] = a
+        stt[top] = ts
+        sg[top] = g + c
+        fill = True
+    return False, INF, 0
+
+
+def _perf_counter():
+    import time
+
+    return time.perf_counter()

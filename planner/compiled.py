@@ -378,6 +378,12 @@ def _selfcheck(K) -> None:
         raise RuntimeError(f"compiled A* self-check failed (status {st})")
     if moves(K, P, p.n, 1) != [(1, list(p.allowed[1]))]:
         raise RuntimeError("compiled move generator self-check failed")
+    path = np.zeros((3, 3), dtype=np.int64)
+    for lazy, deadline in ((False, -1.0), (True, time.perf_counter() + 60.0)):
+        ok, _, steps = K.dive(P, words(0, 1), np.int64(-1), np.int64(-1), 0.0, np.int64(3), np.int64(100),
+                              math.inf, deadline, lazy, True, path)
+        if not ok or steps != 3 or list(path[:, 0]) != [0, 1, 2]:
+            raise RuntimeError("compiled dive self-check failed")
 
 
 def warm() -> float:

@@ -110,6 +110,7 @@ def _dive(
     bound: float = math.inf,
     deadline: float | None = None,
     lazy: bool | None = None,
+    fast: tuple | None = None,
 ):
     """Depth-first completion from ``start``: (cost, path) or None.
 
@@ -124,6 +125,20 @@ def _dive(
         lazy = problem.n > 60
     dead: set[int] = set()
     prune_dead = not math.isfinite(bound) and not cp.consec  # else feasibility depends on the last step too
+    if fast is not None:  # (kernels, tables): the same dive compiled (planner/compiled.py)
+        from .compiled import nwords, words
+
+        K, P = fast
+        placed, _, d0, t0, _ = start
+        path_out = np.zeros((max(problem.n, 1), 3), dtype=np.int64)
+        ok, cost, steps = K.dive(
+            P, words(placed, nwords(problem.n)), np.int64(d0), np.int64(t0), float(g0),
+            np.int64(problem.n), np.int64(node_limit), float(bound),
+            -1.0 if deadline is None else float(deadline), bool(lazy), bool(prune_dead), path_out,
+        )  # fmt: skip
+        if not ok:
+            return None
+        return float(cost), [(int(i), int(a), int(tt)) for i, a, tt in path_out[:steps]]
 
     def ordered(state, g):
         placed, lp, d, t, m = state
@@ -340,7 +355,7 @@ def _search_python(
 
 
 def _search_compiled(
-    K,
+    fast: tuple,
     problem: Problem,
     cp: Compiled,
     best_cost: float,
@@ -351,9 +366,9 @@ def _search_compiled(
     n_candidates: int,
 ):
     """:func:`_search_python` by :mod:`.compiled`'s kernels (the same states, in the same order)."""
-    from .compiled import Search, bound, tables
+    from .compiled import Search, bound
 
-    P = tables(problem, cp)
+    K, P = fast
     search = Search(K, P, problem.n, bound(K, P, problem.n, 0))
     st = search.run(best_cost, max_states, deadline, dominate)
     goal_path = None
@@ -397,22 +412,25 @@ def astar(
     deadline = None if budget.time_s is None else t0 + SEARCH_SHARE * budget.time_s
     end = None if budget.time_s is None else t0 + budget.time_s
 
+    from .compiled import tables, use_compiled
+
+    K = use_compiled(problem, cp, engine, deadline)
+    fast = (K, tables(problem, cp)) if K is not None else None
     best_cost = math.inf
     best_path: list[tuple[int, int, int]] | None = None
     # the constructive plan first (fast), then a dive that must beat it
     best_cost, best_path = _greedy_incumbent(problem, objective, cp, best_cost, best_path, deadline)
-    dive = _dive(problem, cp, start, 0.0, dive_nodes, best_cost, deadline=_share(t0, budget, 0.3))
+    dive = _dive(
+        problem, cp, start, 0.0, dive_nodes, best_cost, deadline=_share(t0, budget, 0.3), fast=fast
+    )
     if dive is not None and dive[0] < best_cost - EPS:
         best_cost, best_path = dive
 
     cd, ct, cl = cp.cd, cp.ct, cp.wl
     dominate = use_dominance and cd >= 0 and ct >= 0 and cl >= 0 and not cp.consec
-    from .compiled import use_compiled
-
-    K = use_compiled(problem, cp, engine, deadline)
-    if K is not None:
+    if fast is not None:
         found = _search_compiled(
-            K, problem, cp, best_cost, max_states, deadline, dominate, budget, 4 * final_dives
+            fast, problem, cp, best_cost, max_states, deadline, dominate, budget, 4 * final_dives
         )
     else:
         found = _search_python(
@@ -443,6 +461,7 @@ def astar(
                 max(1000, dive_nodes // final_dives),
                 best_cost,
                 extra_deadline,
+                fast=fast,
             )
             if got is not None and got[0] < best_cost - EPS:
                 best_cost, best_path = got[0], prefix() + got[1]

@@ -15,7 +15,7 @@ from asmplan.model import Model
 from asmplan.planner import Budget, Objective, Problem, solve
 from asmplan.planner import compiled as C
 from asmplan.planner.bounds import compile_problem
-from asmplan.planner.exact import astar
+from asmplan.planner.exact import _dive, astar
 from asmplan.planner.synthetic import random_model, random_product
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -62,6 +62,21 @@ def same_bounds(p: Problem, obj: Objective, sets: list[int]) -> int:
     return checked
 
 
+def same_dives(p: Problem, obj: Objective, node_limit: int = 200) -> None:
+    """exact._dive both ways: eager and lazy bounds, with no incumbent (dead sets remembered)
+    and with one (the brute-force-free greedy cost)."""
+    cp = compile_problem(p, obj)
+    fast = (K, C.tables(p, cp))
+    start = (0, -1, -1, -1, 0)
+    for lazy in (False, True):
+        for bound in (float("inf"), 1e9):
+            a = _dive(p, cp, start, 0.0, node_limit, bound, lazy=lazy)
+            b = _dive(p, cp, start, 0.0, node_limit, bound, lazy=lazy, fast=fast)
+            assert (a is None) == (b is None), (lazy, bound)
+            if a is not None:
+                assert b[0] == pytest.approx(a[0]) and b[1] == a[1], (lazy, bound)
+
+
 def same_search(p: Problem, obj: Objective, budget: Budget | None = None):
     a = astar(p, obj, budget, engine="python")
     b = astar(p, obj, budget, engine="compiled")
@@ -81,6 +96,7 @@ def test_compiled_bound_moves_and_search_match_python_and_brute_force(p, k):
     if C.unsupported(p, cp):
         return
     assert same_bounds(p, obj, reachable(p)) > 0
+    same_dives(p, obj)
     best = optimum(p, obj)
     a, b = same_search(p, obj)
     if best == float("inf"):
@@ -106,7 +122,8 @@ def test_compiled_search_on_more_than_64_parts_under_a_state_budget():
         p = Problem.from_model(random_product(n, seed=1))
         obj = Objective()
         assert same_bounds(p, obj, reachable(p, 60)) > 0
-        a, b = same_search(p, obj, Budget(max_states=3000))
+        same_dives(p, obj, 800)
+        a, b = same_search(p, obj, Budget(max_states=1000))
         assert b.sequence is not None and p.is_feasible(b.sequence)
         assert not b.optimal and b.lower_bound <= b.cost
 
