@@ -188,10 +188,13 @@ SCALE_SIZES = [20, 40, 60, 100, 200, 500]
 
 
 def _warm() -> None:
-    """Import every planner and run each once on a tiny problem, so timings leave out imports."""
-    from asmplan.planner import Budget, Objective, Problem, load_planners, solve
+    """Import every planner and run each once on a tiny problem, and load the compiled A*'s
+    kernels (numba's import and cache load, 0.5-0.9 s once per process), so timings leave
+    out imports."""
+    from asmplan.planner import Budget, Objective, Problem, compiled, load_planners, solve
     from asmplan.planner.synthetic import random_product
 
+    compiled.kernels()
     p = Problem.from_model(random_product(6, seed=0))
     for name in load_planners():
         solve(p, Objective(), name, seed=0, budget=Budget(time_s=0.05))
