@@ -43,10 +43,11 @@ log = logging.getLogger(__name__)
 
 #: environment switch: "0" never uses the compiled search
 ENV = "ASMPLAN_COMPILED"
-#: below this many parts ``engine="auto"`` keeps the Python search (already about a
-#: millisecond; importing numba costs 0.3-0.6 s once per process) unless numba is loaded
-AUTO_MIN_N = 20
-#: under a deadline, ``engine="auto"`` loads the kernels only with this much time left
+#: ``engine="auto"`` in a process without the kernels loaded: the Python search runs this
+#: long before it hands over to the compiled one (restarted: the same search, so the same
+#: answer), so a search that ends sooner never pays numba's start (0.5-1.2 s)
+AUTO_SWITCH_S = 0.25
+#: under a deadline, the hand-over only happens with this much time left
 AUTO_MIN_LEFT_S = 1.0
 #: largest number of directions or tools in one problem (int64 bitmasks)
 MAX_ITEMS = 62
@@ -110,25 +111,41 @@ def unsupported(problem: Problem, cp: Compiled) -> str:
 
 
 def use_compiled(problem: Problem, cp: Compiled, engine: str = "auto", deadline: float | None = None):
-    """The kernels module when the compiled search should run, else None.
+    """The kernels module when the compiled search should run from the start, else None.
 
     engine: "python" never; "compiled" whenever it covers the problem (compiling the
-    kernels first if the cache is cold: seconds); "auto" at once when the kernels are
-    loaded in this process, else from ``AUTO_MIN_N`` parts when numba's cache holds them
-    and (under a deadline) at least ``AUTO_MIN_LEFT_S`` is left: loading them costs
-    0.3-0.6 s once per process, compiling them 5-10 s, neither of which may eat a budget.
+    kernels first if the cache is cold: seconds); "auto" when the kernels are loaded in
+    this process already (else the Python search starts and :func:`switch` may hand over).
     """
     if engine == "python" or unsupported(problem, cp):
         return None
     if engine == "compiled" or _kernels_mod is not None:
         return kernels()
-    if _tried or problem.n < AUTO_MIN_N:
+    return None
+
+
+def may_switch(problem: Problem, cp: Compiled, engine: str = "auto") -> bool:
+    """Whether a Python search of ``engine="auto"`` should call :func:`switch` once it has
+    run ``AUTO_SWITCH_S``."""
+    return engine == "auto" and not _tried and not unsupported(problem, cp)
+
+
+def switch(deadline: float | None = None):
+    """The kernels, for a Python search that has run ``AUTO_SWITCH_S`` (``engine="auto"``),
+    when they load without compiling (numba's cache holds them) and, under a deadline, at
+    least ``AUTO_MIN_LEFT_S`` is left; else None (the Python search goes on). Loading
+    costs numba's start, 0.5-1.2 s once per process (import and first call, measured on the
+    loaded 2-core machine), which a search shorter than ``AUTO_SWITCH_S`` never pays;
+    compiling costs 15-35 s, which no search pays (bootstrap.sh does it once)."""
+    if _kernels_mod is not None:
+        return _kernels_mod
+    if _tried:
         return None
     if deadline is not None and deadline - time.perf_counter() < AUTO_MIN_LEFT_S:
         return None
     if not cache_ready():
         log.info("compiled A*: numba's cache is cold (run python -m asmplan.planner.compiled"
-                 " --warm); the Python search runs")
+                 " --warm); the Python search goes on")
         return None
     return kernels()
 

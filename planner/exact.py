@@ -276,11 +276,14 @@ def _search_python(
     dominate: bool,
     budget: Budget,
     n_candidates: int,
+    hand_over: tuple | None = None,
 ):
     """The A* main loop in Python (the reference :mod:`.compiled` mirrors). Returns (goal
     path or None, its cost, why it stopped or "", the open states to dive from as (f, g,
     state, stale, prefix path function), the least bound on the open list, states
-    expanded, states generated)."""
+    expanded, states generated); None when ``hand_over`` = (time, ask) says so: at that
+    time ``ask()`` is called once, and when it returns the kernels the search stops for
+    the compiled one to run instead."""
     full = problem.full
     start = (0, -1, -1, -1, 0)
     cd, ct, cl = cp.cd, cp.ct, cp.wl
@@ -319,6 +322,10 @@ def _search_python(
             if stopped:
                 heapq.heappush(heap, (f, negdepth, 0, g, state))
                 break
+            if hand_over is not None and time.perf_counter() > hand_over[0]:
+                if hand_over[1]() is not None:
+                    return None
+                hand_over = None
         for c, i, a, tt, ts, m2 in _children(problem, cp, placed, lp, d, t, m):
             generated += 1
             g2 = g + c
@@ -400,8 +407,9 @@ def astar(
     """Cheapest feasible sequence by A* with branch-and-bound pruning (see module docstring).
 
     engine: "python", "compiled" (:mod:`.compiled`, where it covers the problem) or "auto"
-    (compiled from :data:`.compiled.AUTO_MIN_N` parts); both search the same states in the
-    same order and return the same answer.
+    (compiled when the kernels are loaded in this process; else the Python search, handed
+    over to the compiled one after :data:`.compiled.AUTO_SWITCH_S`); both search the same
+    states in the same order and return the same answer.
     """
     budget = budget or Budget()
     t0 = time.perf_counter()
@@ -412,7 +420,7 @@ def astar(
     deadline = None if budget.time_s is None else t0 + SEARCH_SHARE * budget.time_s
     end = None if budget.time_s is None else t0 + budget.time_s
 
-    from .compiled import tables, use_compiled
+    from .compiled import AUTO_SWITCH_S, may_switch, switch, tables, use_compiled
 
     K = use_compiled(problem, cp, engine, deadline)
     fast = (K, tables(problem, cp)) if K is not None else None
@@ -433,9 +441,20 @@ def astar(
             fast, problem, cp, best_cost, max_states, deadline, dominate, budget, 4 * final_dives
         )
     else:
+        hand_over = None
+        if may_switch(problem, cp, engine):
+            hand_over = (time.perf_counter() + AUTO_SWITCH_S, lambda: switch(deadline))
         found = _search_python(
-            problem, cp, best_cost, max_states, deadline, dominate, budget, 4 * final_dives
+            problem, cp, best_cost, max_states, deadline, dominate, budget, 4 * final_dives,
+            hand_over,
         )
+        if found is None:  # handed over: the same search from the start, compiled
+            K = switch(deadline)
+            fast = (K, tables(problem, cp))
+            found = _search_compiled(
+                fast, problem, cp, best_cost, max_states, deadline, dominate, budget,
+                4 * final_dives,
+            )
     goal_path, goal_cost, stopped, candidates, open_lb, expanded, generated = found
     if goal_path is not None:
         best_cost = goal_cost

@@ -196,20 +196,25 @@ def test_without_numba_the_planner_gives_the_same_plan(how):
     assert (seq, cost, optimal) == (ref.sequence, ref.cost, True)
 
 
-def test_auto_loads_the_kernels_only_for_large_problems_with_time_left():
+def test_auto_hands_over_to_the_compiled_search_only_when_the_python_one_runs_long():
     import time
 
-    small = Problem.from_model(random_model(C.AUTO_MIN_N - 1, seed=1))
-    big = Problem.from_model(random_model(C.AUTO_MIN_N, seed=1))
-    cps, cpb = compile_problem(small, Objective()), compile_problem(big, Objective())
+    small = Problem.from_model(random_model(12, seed=1))
+    big = Problem.from_model(random_model(40, seed=1))
+    cpb = compile_problem(big, Objective())
+    ref_small = astar(small, Objective(), engine="python")
+    ref_big = astar(big, Objective(), engine="python")  # 0.8-1.3 s: past AUTO_SWITCH_S
     C.reset()  # as in a fresh process: the kernels not loaded yet
     try:
-        assert C.use_compiled(small, cps, "auto") is None
-        assert C.use_compiled(big, cpb, "auto", time.perf_counter() + 0.2) is None
+        assert C.use_compiled(big, cpb, "auto") is None and C.may_switch(big, cpb, "auto")
+        assert C.switch(time.perf_counter() + 0.2) is None  # too little time left to load them
+        got = astar(small, Objective())  # a millisecond: numba never loaded
+        assert not C._tried and (got.sequence, got.cost) == (ref_small.sequence, ref_small.cost)
+        got = astar(big, Objective())
+        if K is not None:  # the bootstrap warmed the cache: handed over, loaded now
+            assert C._kernels_mod is K and C.use_compiled(small, cpb, "auto") is K
+        assert (got.sequence, got.cost, got.expanded) == (ref_big.sequence, 27.0, ref_big.expanded)
         assert C.use_compiled(big, cpb, "python") is None
-        if K is not None:
-            assert C.use_compiled(big, cpb, "auto") is K  # the bootstrap warmed the cache
-            assert C.use_compiled(small, cps, "auto") is K  # loaded now: used at any size
     finally:
         C.reset()
         C.kernels()
