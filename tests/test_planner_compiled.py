@@ -220,3 +220,25 @@ def test_auto_hands_over_to_the_compiled_search_only_when_the_python_one_runs_lo
         C.kernels()
     np.testing.assert_equal(C.words(1 << 70 | 5, 2), np.array([5, 64], dtype=np.uint64))
     assert C.to_int(C.words(1 << 70 | 5, 2)) == 1 << 70 | 5
+
+
+def test_no_writable_cache_folder_keeps_the_python_search():
+    # every numba cache locator fails its write test (a read-only install, no writable
+    # NUMBA_CACHE_DIR or home): the kernels would compile in every process (15-35 s), so
+    # engine=auto never hands over; the plan is the Python search's
+    code = (
+        "import json, numba.core.caching as c\n"
+        "def ro(self):\n    raise OSError('read-only')\n"
+        "c._CacheLocator.ensure_cache_path = ro\n"
+        "from asmplan.planner import Objective, Problem, compiled\n"
+        "from asmplan.planner.exact import astar\n"
+        "from asmplan.planner.synthetic import random_model\n"
+        "p = Problem.from_model(random_model(40, seed=1))\n"
+        "r = astar(p, Objective())\n"
+        "print(json.dumps([compiled.cache_ready(), compiled._tried, r.sequence, r.cost, r.expanded]))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    ready, tried, seq, cost, expanded = json.loads(out.stdout.strip().splitlines()[-1])
+    assert not ready and not tried
+    ref = astar(Problem.from_model(random_model(40, seed=1)), Objective(), engine="python")
+    assert (seq, cost, expanded) == (ref.sequence, 27.0, ref.expanded)
