@@ -47,8 +47,9 @@ ENV = "ASMPLAN_COMPILED"
 #: long before it hands over to the compiled one (restarted: the same search, so the same
 #: answer), so a search that ends sooner never pays numba's start (0.5-1.2 s)
 AUTO_SWITCH_S = 0.25
-#: under a deadline, the hand-over only happens with this much time left
-AUTO_MIN_LEFT_S = 1.0
+#: under a deadline, the hand-over only happens with this much time left (numba's start,
+#: which no deadline interrupts, took up to 1.7 s on the loaded machine)
+AUTO_MIN_LEFT_S = 2.5
 #: largest number of directions or tools in one problem (int64 bitmasks)
 MAX_ITEMS = 62
 
