@@ -803,3 +803,110 @@ def _perf_counter():
     import time
 
     return time.perf_counter()
+
+
+@_jit
+def score(F, seq):
+    """fastscore.FastCost.cost: (cost, infeasible steps) of ``seq`` (a permutation of the
+    parts), with the same predicates as :func:`moves`, the greedy direction chain and the
+    tool-in-hand programme, in the same order of float operations.
+
+    F: (pred, OR start, OR masks, liaison, support, tool access, blocking, allowed start,
+    allowed flat, may start, flags, allowed direction masks, tool option start, tool option
+    index, tool option cost, untooled cost, has tools, support values (n, n) float,
+    weights (direction change, tool change, stability, infeasible step, constant), tools).
+    """
+    (pred, or_start, or_masks, liaison, support, toolblock, block, allowed_start, allowed_dirs,
+     can_start, flags, allowed_mask, to_start, to_tool, to_cost, untooled, has_tools, sv, wts,
+     ntools) = F
+    n = seq.shape[0]
+    W = pred.shape[1]
+    placed = np.zeros(W, np.uint64)
+    n_inf = 0
+    changes = 0
+    cur = np.int64(0)  # the direction chain's current intersection (0: none, restart)
+    val = np.zeros(max(ntools, 1), np.float64)
+    present = np.zeros(max(ntools, 1), np.bool_)
+    newval = np.zeros(max(ntools, 1), np.float64)
+    none_state = True  # nothing in hand yet
+    c_none = 0.0
+    w_tool = wts[1]
+    for k in range(n):
+        i = seq[k]
+        m = np.int64(0)
+        if has_bit(placed, i):
+            m = 0
+        elif k == 0:
+            if can_start[i]:
+                m = allowed_mask[i]
+        elif part_ok(pred, or_start, or_masks, liaison, support, toolblock, flags, placed, i):
+            for j in range(allowed_start[i], allowed_start[i + 1]):
+                a = allowed_dirs[j]
+                if not meets3(block, a, i, placed):
+                    m |= np.int64(1) << a
+        if m != 0:
+            opts = m
+        else:
+            n_inf += 1
+            opts = allowed_mask[i]
+        if opts == 0:
+            cur = 0
+        elif cur == 0:
+            cur = opts
+        else:
+            x = cur & opts
+            if x != 0:
+                cur = x
+            else:
+                changes += 1
+                cur = opts
+        # the tool in hand
+        if not has_tools[i]:
+            u = untooled[i]
+            if none_state:
+                c_none = c_none + u
+            else:
+                for t in range(ntools):
+                    if present[t]:
+                        val[t] = val[t] + u
+        elif none_state:
+            for t in range(ntools):
+                present[t] = False
+            for r in range(to_start[i], to_start[i + 1]):
+                val[to_tool[r]] = c_none + to_cost[r]
+                present[to_tool[r]] = True
+            none_state = False
+        else:
+            best = INF
+            for t in range(ntools):
+                if present[t] and val[t] < best:
+                    best = val[t]
+            best = best + w_tool
+            for r in range(to_start[i], to_start[i + 1]):
+                t = to_tool[r]
+                old = val[t] if present[t] else best
+                newval[t] = min(old, best) + to_cost[r]
+            for t in range(ntools):
+                present[t] = False
+            for r in range(to_start[i], to_start[i + 1]):
+                t = to_tool[r]
+                val[t] = newval[t]
+                present[t] = True
+        placed[i >> 6] |= np.uint64(1) << np.uint64(i & 63)
+    if none_state:
+        tools = c_none
+    else:
+        tools = INF
+        for t in range(ntools):
+            if present[t] and val[t] < tools:
+                tools = val[t]
+    rest = 0.0
+    if wts[2] != 0 and n > 1:
+        s = 0.0
+        for k in range(1, n):
+            for q in range(k):
+                s += sv[seq[k], seq[q]]
+        rest -= wts[2] * s
+    dc = changes if wts[0] != 0 else 0
+    total = wts[0] * dc + tools + rest + wts[3] * n_inf + wts[4]
+    return total, n_inf

@@ -256,6 +256,80 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
     return tuple(np.ascontiguousarray(x) for x in P)
 
 
+# ------------------------------------------------------------- the fast scorer
+def scorer_unsupported(fc) -> str:
+    """Why the compiled scorer cannot stand in for ``FastCost.cost`` (``fc``); "" when it can."""
+    p = fc.problem
+    if not fc.ok:
+        return "the fast scorer declined"
+    if p.aux:
+        return "auxiliary resources"
+    if p.setup_s and fc.w_time:
+        return "set-up times"
+    if p.gravity is not None and p.options.require_stability:
+        return "support under gravity"
+    tools = {t for c in p.tool_candidates for t in c}
+    if len(p.direction_names) > MAX_ITEMS or len(tools) > 4 * MAX_ITEMS:
+        return "too many directions or tools"
+    return ""
+
+
+def scorer(fc):
+    """A function ``sequence -> (cost, feasible)`` equal to ``fc.cost`` (a
+    :class:`.fastscore.FastCost`) by the compiled ``score`` kernel, or None: when the
+    kernels are not loaded in this process (a metaheuristic's budget never pays numba's
+    start), or :func:`scorer_unsupported` says why not."""
+    K = _kernels_mod
+    if K is None or scorer_unsupported(fc):
+        return None
+    p = fc.problem
+    n, W = p.n, nwords(p.n)
+    D = len(p.direction_names)
+    o = p.options
+    use_lia = bool(o.require_liaison and p.liaison_mask is not None)
+    use_sup = bool(o.require_stability and p.support_mask is not None)
+    use_tb = p.tool_block_mask is not None
+    zero = [0] * n
+    or_lists = p.or_mask or [[] for _ in range(n)]
+    or_start, _ = _ragged(or_lists)
+    or_flat = [g for gs in or_lists for g in gs]
+    block = np.zeros((max(D, 1), n, W), dtype=np.uint64)
+    for a in range(D):
+        ms = list(p.block_mask[a])
+        if p.grasp_block is not None:
+            ms = [x | y for x, y in zip(ms, p.grasp_block[a], strict=True)]
+        block[a] = _rows(ms, W)
+    allowed_start, allowed_dirs = _ragged(p.allowed)
+    names = sorted({t for c in p.tool_candidates for t in c})
+    index = {t: k for k, t in enumerate(names)}
+    opts = [fc.tool_opts[i] or [] for i in range(n)]
+    to_start, to_tool = _ragged([[index[t] for t, _ in x] for x in opts])
+    to_cost = np.asarray([c for x in opts for _, c in x], dtype=np.float64)
+    sv = np.zeros((n, n)) if fc.sv is None else np.asarray(fc.sv, dtype=np.float64)
+    w_stab = fc.w_stab if fc.sv is not None else 0.0
+    F = (
+        _rows(p.pred_mask, W), or_start,
+        _rows(or_flat, W) if or_flat else np.zeros((0, W), dtype=np.uint64),
+        _rows(p.liaison_mask if use_lia else zero, W), _rows(p.support_mask if use_sup else zero, W),
+        _rows(p.tool_block_mask if use_tb else zero, W), block, allowed_start, allowed_dirs,
+        np.array([p.can_start(i) for i in range(n)], dtype=np.int64),
+        np.array([use_lia, use_sup, use_tb], dtype=np.int64),
+        np.array([sum(1 << a for a in al) for al in p.allowed], dtype=np.int64),
+        to_start, to_tool, to_cost, np.asarray(fc.untooled_time, dtype=np.float64),
+        np.array([x is not None for x in fc.tool_opts], dtype=np.int64), sv,
+        np.array([fc.w_dir, fc.w_tool, w_stab, fc.w_feas, fc.constant], dtype=np.float64),
+        np.int64(len(names)),
+    )
+    F = tuple(np.ascontiguousarray(x) if isinstance(x, np.ndarray) and x.ndim else x for x in F)
+    kernel = K.score
+
+    def cost(sequence) -> tuple[float, bool]:
+        total, n_inf = kernel(F, np.asarray(sequence, dtype=np.int64))
+        return float(total), n_inf == 0
+
+    return cost
+
+
 # ------------------------------------------------------------- one state
 def bound(K, P, n: int, placed: int, d: int = -1, t: int = -1) -> float:
     """The compiled ``Compiled.h(placed, -1, d, t)``."""
@@ -396,6 +470,17 @@ def _selfcheck(K) -> None:
         raise RuntimeError(f"compiled A* self-check failed (status {st})")
     if moves(K, P, p.n, 1) != [(1, list(p.allowed[1]))]:
         raise RuntimeError("compiled move generator self-check failed")
+    from .fastscore import FastCost
+
+    global _kernels_mod
+    saved, _kernels_mod = _kernels_mod, K  # scorer() builds only with the kernels loaded
+    try:
+        fc = FastCost(p, Objective())
+        fast = scorer(fc)
+    finally:
+        _kernels_mod = saved
+    if fast is None or fast([0, 1, 2]) != fc.cost([0, 1, 2]) or fast([2, 1, 0]) != fc.cost([2, 1, 0]):
+        raise RuntimeError("compiled scorer self-check failed")
     path = np.zeros((3, 3), dtype=np.int64)
     for lazy, deadline in ((False, -1.0), (True, time.perf_counter() + 60.0)):
         ok, _, steps = K.dive(P, words(0, 1), np.int64(-1), np.int64(-1), 0.0, np.int64(3), np.int64(100),

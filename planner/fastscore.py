@@ -96,8 +96,17 @@ class FastCost:
         # consecutive interference: a step's feasibility depends on the previous step's
         # direction, which this count does not follow (evaluate's Viterbi does)
         self.ok = self.w_dir >= 0 and self.w_tool >= 0 and not problem.consecutive
+        # the same cost compiled (planner/compiled.py), when its kernels are loaded already
+        self._compiled = None
         if self.ok:
-            self.ok = self._self_check(check_rng or np.random.default_rng(0))
+            from .compiled import scorer
+
+            self._compiled = scorer(self)
+            rng = check_rng or np.random.default_rng(0)
+            self.ok = self._self_check(rng)
+            if not self.ok and self._compiled is not None:
+                self._compiled = None  # the compiled count disagrees: the Python one, checked again
+                self.ok = self._self_check(rng)
 
     def _self_check(self, rng: np.random.Generator) -> bool:
         n = self.problem.n
@@ -114,6 +123,12 @@ class FastCost:
         return True
 
     def cost(self, sequence: Sequence[int]) -> tuple[float, bool]:
+        if self._compiled is not None:
+            return self._compiled(sequence)
+        return self.cost_python(sequence)
+
+    def cost_python(self, sequence: Sequence[int]) -> tuple[float, bool]:
+        """:meth:`cost` in Python (the reference of the compiled scorer)."""
         p = self.problem
         seq = [int(x) for x in sequence]
         placed = 0

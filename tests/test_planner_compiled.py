@@ -242,3 +242,50 @@ def test_no_writable_cache_folder_keeps_the_python_search():
     assert not ready and not tried
     ref = astar(Problem.from_model(random_model(40, seed=1)), Objective(), engine="python")
     assert (seq, cost, expanded) == (ref.sequence, 27.0, ref.expanded)
+
+
+def _scorers(p: Problem, obj: Objective):
+    from asmplan.planner.fastscore import FastCost
+
+    fc = FastCost(p, obj)
+    return fc, C.scorer(fc)
+
+
+@needs_numba
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models(), st.sampled_from(range(len(OBJECTIVES))), st.integers(0, 2**32 - 1))
+def test_compiled_scorer_matches_the_python_fast_cost(p, k, seed):
+    obj = OBJECTIVES[k]
+    fc, fast = _scorers(p, obj)
+    if not fc.ok or C.scorer_unsupported(fc):
+        return
+    assert fast is not None and fc._compiled is not None
+    rng = np.random.default_rng(seed)
+    for _ in range(20):  # random orders: mostly infeasible, each step's penalty counted
+        seq = [int(x) for x in rng.permutation(p.n)]
+        got, want = fast(seq), fc.cost_python(seq)
+        assert got[1] == want[1] and got[0] == pytest.approx(want[0], abs=1e-9), seq
+
+
+@needs_numba
+def test_compiled_scorer_on_products_of_several_words_and_the_metaheuristics_unchanged():
+    for n in (60, 130):
+        p = Problem.from_model(random_product(n, seed=2))
+        fc, fast = _scorers(p, Objective())
+        g = solve(p, Objective(), "greedy").sequence
+        rng = np.random.default_rng(0)
+        for seq in [g] + [[int(x) for x in rng.permutation(n)] for _ in range(10)]:
+            assert fast(seq) == pytest.approx(fc.cost_python(seq))
+        assert fast(g)[1]  # the greedy plan is feasible
+    # an iteration budget: the same run whichever scorer counts
+    p = Problem.from_model(random_product(40, seed=3))
+    runs = []
+    for loaded in (True, False):
+        saved = C._kernels_mod
+        C._kernels_mod = saved if loaded else None
+        try:
+            r = solve(p, Objective(), "dpso", seed=4, budget=Budget(iterations=15))
+        finally:
+            C._kernels_mod = saved
+        runs.append((r.sequence, r.evaluation.cost, r.history_best))
+    assert runs[0] == runs[1]
