@@ -327,7 +327,48 @@ def bench_engines(repeats: int) -> None:
         print(table(rows[-1:], ENGINE_HEAD).splitlines()[-1], file=sys.stderr)
     print(table(rows, ENGINE_HEAD))
     print()
+    bench_scorer(repeats)
     bench_compile_times()
+
+
+def bench_scorer(repeats: int) -> None:
+    """The metaheuristics' fast cost (``FastCost.cost``), Python against compiled: median
+    microseconds a sequence over 200 random orders and the greedy plan; then DPSO's
+    iterations in a 2-s budget either way."""
+    from asmplan.planner import compiled
+    from asmplan.planner.fastscore import FastCost
+    from asmplan.planner.synthetic import random_model, random_product
+
+    cases = [(f"random_product({n}, seed=1)", Problem.from_model(random_product(n, seed=1))) for n in (60, 200, 500)]
+    cases.append(("random_model(40, seed=1)", Problem.from_model(random_model(40, seed=1))))
+    cases.append(("motor drive", Problem.from_model(Model.load(ROOT / "samples" / "motor_drive" / "model.json"))))
+    rows = []
+    for label, p in cases:
+        fc = FastCost(p, Objective())
+        fast = compiled.scorer(fc)
+        rng = np.random.default_rng(0)
+        seqs = [solve(p, Objective(), "greedy").sequence] + [[int(x) for x in rng.permutation(p.n)] for _ in range(200)]
+        tp, _ = median_time(lambda fc=fc, seqs=seqs: [fc.cost_python(s) for s in seqs], repeats)
+        tc, _ = median_time(lambda fast=fast, seqs=seqs: [fast(s) for s in seqs], repeats)
+        same = all(fast(s) == fc.cost_python(s) for s in seqs)
+        rows.append([label, p.n, f"{1e6 * tp / len(seqs):.1f}", f"{1e6 * tc / len(seqs):.1f}", f"{tp / tc:.1f}", same])
+    print("Fast scorer (FastCost.cost), Python vs compiled: median us per sequence")
+    print(table(rows, ["problem", "n", "Python us", "compiled us", "ratio", "same"]))
+    rows = []
+    for label, p in cases[:2]:
+        its = []
+        for loaded in (False, True):
+            saved = compiled._kernels_mod
+            compiled._kernels_mod = saved if loaded else None
+            try:
+                r = solve(p, Objective(), "dpso", seed=0, budget=Budget(time_s=2.0))
+            finally:
+                compiled._kernels_mod = saved
+            its.append((r.iterations, r.evaluation.cost))
+        rows.append([label, p.n, its[0][0], its[1][0], f"{its[1][0] / max(its[0][0], 1):.1f}", its[0][1], its[1][1]])
+    print("DPSO in a 2-s budget (seed 0): iterations with the Python / compiled scorer, and the cost reached")
+    print(table(rows, ["problem", "n", "it Python", "it compiled", "ratio", "cost Python", "cost compiled"]))
+    print()
 
 
 ENGINE_HEAD = ["problem", "n", "expanded", "Python s", "compiled s", "ratio", "same answer (cost)"]
