@@ -363,7 +363,8 @@ def astar_run(P, S, H, n, best_cost, max_states, limit, dominate, out):
     (slots, set_keys, set_head, st_set, st_d, st_t, st_g, st_par, st_part, st_dir, st_tool,
      st_next) = S
     own = P[10]
-    sv = P[11]
+    sv_start = P[11]
+    sv_pairs = P[29]
     ti_start = P[12]
     ti_tool = P[13]
     ti_extra = P[14]
@@ -458,9 +459,9 @@ def astar_run(P, S, H, n, best_cost, max_states, limit, dominate, out):
             base = own[i]
             if use_ws and not empty:
                 tot = np.int64(0)
-                for j in range(n):
-                    if j != i and sv[i, j] != 0 and has_bit(placed, j):
-                        tot += sv[i, j]
+                for r in range(sv_start[i], sv_start[i + 1]):
+                    if has_bit(placed, sv_pairs[r, 0]):
+                        tot += sv_pairs[r, 1]
                 base -= ws * tot
             for w in range(W):
                 child[w] = placed[w]
@@ -582,7 +583,8 @@ def dive(P, start, d0, t0, g0, n, node_limit, bound_cost, deadline, lazy, prune_
     steps): the steps' (part, direction, tool) in path[:steps]. ``deadline`` (perf_counter
     seconds, < 0: none) is looked at every 8 nodes, as the Python dive does."""
     own = P[10]
-    sv = P[11]
+    sv_start = P[11]
+    sv_pairs = P[29]
     ti_start = P[12]
     ti_tool = P[13]
     ti_extra = P[14]
@@ -675,9 +677,9 @@ def dive(P, start, d0, t0, g0, n, node_limit, bound_cost, deadline, lazy, prune_
                 base = own[i]
                 if use_ws and not empty:
                     tot = np.int64(0)
-                    for j in range(n):
-                        if j != i and sv[i, j] != 0 and has_bit(placed, j):
-                            tot += sv[i, j]
+                    for r in range(sv_start[i], sv_start[i + 1]):
+                        if has_bit(placed, sv_pairs[r, 0]):
+                            tot += sv_pairs[r, 1]
                     base -= ws * tot
                 for w in range(W):
                     child[w] = placed[w]

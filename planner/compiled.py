@@ -179,12 +179,13 @@ def to_int(w: np.ndarray) -> int:
 
 
 def _rows(masks, W: int) -> np.ndarray:
-    """(len(masks), W) uint64 words of int masks."""
-    out = np.zeros((len(masks), W), dtype=np.uint64)
-    for k, m in enumerate(masks):
-        if m:
-            out[k] = words(m, W)
-    return out
+    """(len(masks), W) uint64 words of int masks (one join of their bytes: 8,000 masks of
+    8,000 bits in a few milliseconds)."""
+    if not len(masks):
+        return np.zeros((0, W), dtype=np.uint64)
+    nb = 8 * W
+    raw = b"".join(int(m).to_bytes(nb, "little") for m in masks)
+    return np.frombuffer(raw, dtype="<u8").astype(np.uint64).reshape(len(masks), W)
 
 
 def _ragged(lists) -> tuple[np.ndarray, np.ndarray]:
@@ -201,12 +202,14 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
 
     0 pred (n, W), 1-2 OR groups (start, masks), 3 liaison, 4 support, 5 tool access
     (n, W each), 6 blocking (D, n, W: geometry and grasp resources), 7-8 allowed directions
-    (start, flat), 9 may start, 10 own cost, 11 support values (n, n), 12-14 tool options
+    (start, flat), 9 may start, 10 own cost, 11 stability credits' row starts (their
+    (part, value) pairs are 29), 12-14 tool options
     (start, tool index or -1, extra cost), 15 per-part least cost, 16 parts by fewest
     directions, 17-19 direction options (start, bit, blocking mask), 20 tooled parts by
     fewest tools, 21 tool sets, 22-25 direction and tool chains (start, parts), 26 direction
     sets, 27 flags (liaison, support, tool access, one direction per move, direction
-    families, stability credits), 28 (change cost of a direction, of a tool, stability weight).
+    families, stability credits), 28 (change cost of a direction, of a tool, stability
+    weight), 29 the stability credits' (supporting part, value) pairs.
     """
     n, W = problem.n, nwords(problem.n)
     D = len(problem.direction_names)
@@ -231,10 +234,10 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
     allowed_start, allowed_dirs = _ragged(problem.allowed)
     can_start = np.array([problem.can_start(i) for i in range(n)], dtype=np.int64)
     own = np.asarray(cp.own, dtype=np.float64)
-    sv = np.zeros((n, n), dtype=np.int64)
-    for i in range(n):
-        for j, s in cp.supp[i]:
-            sv[i, j] = s
+    # stability credits: per part its (supporting part, value) pairs (Compiled.supp), as
+    # ragged rows (start; pairs), not an (n, n) matrix (512 MB at 8,000 parts)
+    sv_start, _ = _ragged(cp.supp)
+    sv_pairs = np.array([(j, v) for x in cp.supp for j, v in x], dtype=np.int64).reshape(-1, 2)
     ti_start, ti_tool = _ragged([[tt for tt, _ in x] for x in cp.tool_iter])
     ti_extra = np.asarray([xt for x in cp.tool_iter for _, xt in x], dtype=np.float64)
     base_lb = np.asarray(cp.base_lb, dtype=np.float64)
@@ -250,9 +253,9 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
                      dtype=np.int64)
     scal = np.array([cp.cd, cp.ct, cp.ws], dtype=np.float64)
     P = (pred, or_start, or_masks, liaison, support, toolblock, block, allowed_start, allowed_dirs,
-         can_start, own, sv, ti_start, ti_tool, ti_extra, base_lb, dir_order, dopt_start, dopt_bit,
+         can_start, own, sv_start, ti_start, ti_tool, ti_extra, base_lb, dir_order, dopt_start, dopt_bit,
          dopt_mask, tool_order, tool_mask, dch_start, dch_parts, tch_start, tch_parts, dir_masks,
-         flags, scal)
+         flags, scal, sv_pairs)
     return tuple(np.ascontiguousarray(x) for x in P)
 
 
@@ -305,8 +308,9 @@ def scorer(fc):
     opts = [fc.tool_opts[i] or [] for i in range(n)]
     to_start, to_tool = _ragged([[index[t] for t, _ in x] for x in opts])
     to_cost = np.asarray([c for x in opts for _, c in x], dtype=np.float64)
-    sv = np.zeros((n, n)) if fc.sv is None else np.asarray(fc.sv, dtype=np.float64)
     w_stab = fc.w_stab if fc.sv is not None else 0.0
+    # FastCost's own (n, n) matrix (no copy); a dummy when the term is off
+    sv = np.asarray(fc.sv, dtype=np.float64) if w_stab else np.zeros((1, 1))
     F = (
         _rows(p.pred_mask, W), or_start,
         _rows(or_flat, W) if or_flat else np.zeros((0, W), dtype=np.uint64),
