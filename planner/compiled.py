@@ -137,7 +137,7 @@ def switch(deadline: float | None = None):
     least ``AUTO_MIN_LEFT_S`` is left; else None (the Python search goes on). Loading
     costs numba's start, 0.5-1.2 s once per process (import and first call, measured on the
     loaded 2-core machine), which a search shorter than ``AUTO_SWITCH_S`` never pays;
-    compiling costs 15-35 s, which no search pays (bootstrap.sh does it once)."""
+    compiling costs 45-105 s, which no search pays (bootstrap.sh does it once)."""
     if _kernels_mod is not None:
         return _kernels_mod
     if _tried:

@@ -69,7 +69,7 @@ if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   echo "$want" > "$stamp"
 fi
 # numba's on-disk cache of the exact planner's compiled A* (planner/_kernels.py, next to it in
-# planner/__pycache__): compiled here (5-10 s) whenever it is not there or is stale (numba
+# planner/__pycache__): compiled here (about a minute) whenever it is not there or is stale (numba
 # keys it by the file's contents and the CPU), so no planning run or test pays for it; a
 # check otherwise (0.5 s). Without it planning still works (the Python search runs, same answers).
 if ! .venv/bin/python -c 'import sys; from asmplan.planner.compiled import cache_ready; sys.exit(0 if cache_ready() else 1)' 2>/dev/null; then

@@ -224,7 +224,7 @@ def test_auto_hands_over_to_the_compiled_search_only_when_the_python_one_runs_lo
 
 def test_no_writable_cache_folder_keeps_the_python_search():
     # every numba cache locator fails its write test (a read-only install, no writable
-    # NUMBA_CACHE_DIR or home): the kernels would compile in every process (15-35 s), so
+    # NUMBA_CACHE_DIR or home): the kernels would compile in every process (about a minute), so
     # engine=auto never hands over; the plan is the Python search's
     code = (
         "import json, numba.core.caching as c\n"
