@@ -28,6 +28,10 @@ placed set (cheaper by more than one direction and one tool change, and one
 merge when the direction or merge context differs) are dropped. Under a state or time budget the search stops with the best
 sequence known, the smallest bound on the open list as a proven lower bound,
 and the gap between them.
+
+The A* main loop and the dives run compiled where :mod:`.compiled` covers the problem
+(parameter ``engine``): the same states in the same order, so the same answer; the
+Python code here is their reference.
 """
 
 from __future__ import annotations
