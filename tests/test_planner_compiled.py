@@ -289,3 +289,25 @@ def test_compiled_scorer_on_products_of_several_words_and_the_metaheuristics_unc
             C._kernels_mod = saved
         runs.append((r.sequence, r.evaluation.cost, r.history_best))
     assert runs[0] == runs[1]
+
+
+@needs_numba
+def test_compiled_dive_stops_at_its_deadline_like_the_python_one():
+    import time
+
+    p = Problem.from_model(random_product(130, seed=1))
+    cp = compile_problem(p, Objective())
+    fast = (K, C.tables(p, cp))
+    start = (0, -1, -1, -1, 0)
+    past = time.perf_counter() - 1.0
+    for lazy in (False, True):  # the clock is read at the 8th node: both give up there
+        assert _dive(p, cp, start, 0.0, 10**6, 1e9, past, lazy) is None
+        assert _dive(p, cp, start, 0.0, 10**6, 1e9, past, lazy, fast=fast) is None
+    # with time left: a precedence model's dive completes (the blocked product's needs the
+    # greedy disassembly: no dive finds one there in 20,000 nodes, either way)
+    q = Problem.from_model(random_model(130, seed=1))
+    cq = compile_problem(q, Objective())
+    soon = time.perf_counter() + 60
+    got = _dive(q, cq, start, 0.0, 10**5, float("inf"), soon, True, fast=(K, C.tables(q, cq)))
+    want = _dive(q, cq, start, 0.0, 10**5, float("inf"), soon, True)
+    assert got is not None and q.is_feasible([i for i, _, _ in got[1]]) and got == want
