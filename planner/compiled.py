@@ -45,8 +45,11 @@ log = logging.getLogger(__name__)
 ENV = "ASMPLAN_COMPILED"
 #: ``engine="auto"`` in a process without the kernels loaded: the Python search runs this
 #: long before it hands over to the compiled one (restarted: the same search, so the same
-#: answer), so a search that ends sooner never pays numba's start (0.5-1.2 s)
-AUTO_SWITCH_S = 0.25
+#: answer), so a search that ends sooner never pays numba's start (0.5-1.5 s). About that
+#: start, as in renting skis before buying: no search then takes much more than twice what
+#: it would with the better engine known in advance (0.25 s made a one-shot 40-part proof,
+#: 0.85 s in Python, take 1.3-2 s: 0.25 s, then numba's start, then 0.06 s compiled)
+AUTO_SWITCH_S = 1.0
 #: under a deadline, the hand-over only happens with this much time left (numba's start,
 #: which no deadline interrupts, took up to 1.7 s on the loaded machine)
 AUTO_MIN_LEFT_S = 2.5

@@ -196,14 +196,18 @@ def test_without_numba_the_planner_gives_the_same_plan(how):
     assert (seq, cost, optimal) == (ref.sequence, ref.cost, True)
 
 
-def test_auto_hands_over_to_the_compiled_search_only_when_the_python_one_runs_long():
+def test_auto_hands_over_to_the_compiled_search_only_when_the_python_one_runs_long(monkeypatch):
     import time
+
+    # the 40-part search takes 0.8-1.3 s in Python: past a hand-over at 0.25 s (the default
+    # 1 s is numba's start, which this search may or may not outlast on a given machine)
+    monkeypatch.setattr(C, "AUTO_SWITCH_S", 0.25)
 
     small = Problem.from_model(random_model(12, seed=1))
     big = Problem.from_model(random_model(40, seed=1))
     cpb = compile_problem(big, Objective())
     ref_small = astar(small, Objective(), engine="python")
-    ref_big = astar(big, Objective(), engine="python")  # 0.8-1.3 s: past AUTO_SWITCH_S
+    ref_big = astar(big, Objective(), engine="python")
     C.reset()  # as in a fresh process: the kernels not loaded yet
     try:
         assert C.use_compiled(big, cpb, "auto") is None and C.may_switch(big, cpb, "auto")
