@@ -397,6 +397,9 @@ def segment_search(
     symmetry: bool = True,
     subsolvers: tuple[str, ...] = ("core", "max_lp"),
     term_counts: tuple[int, int] | None = None,
+    segments: int | None = None,
+    refute: bool = False,
+    build_share: float = 0.5,
 ) -> SegmentOutcome:
     """CP-SAT on the run relaxation: better plans, and a proven bound.
 
@@ -415,6 +418,13 @@ def segment_search(
     stuck. Only the direction- and tool-change objective with per-part constant
     times (:func:`supports`), every part with an open direction; ``max_cells``
     caps parts x segments (beyond it: no model, bound -inf).
+
+    ``segments`` (K) below ``cost(hint) + 1`` models only the sequences of at most K
+    segments: a smaller model, proven faster. The bound stays one of the whole problem:
+    a sequence with more than K segments has at least K boundaries, each changing
+    something (at least ``unit``, the cheaper change cost), so the bound returned is
+    ``min(model bound, K * unit)`` (plus the constant), and a model with no solution
+    proves ``K * unit``, not infeasibility.
     """
     t0 = time.perf_counter()  # before the import: the first one takes most of a second
     from ortools.sat.python import cp_model
@@ -432,6 +442,10 @@ def segment_search(
     const = objective.constant(problem) + sum(cp.own)
     unit = min(c for c in (cp.cd, cp.ct) if c > 0)
     K = int(math.floor((ev.cost - const) / unit + 1e-9)) + 1
+    cap = math.inf  # the bound of the sequences the model leaves out (more than K segments)
+    if segments is not None and 1 <= segments < K:
+        K = segments
+        cap = const + K * unit
     if n * K > max_cells:
         return none
     t = tighten(problem, cp)
@@ -468,7 +482,7 @@ def segment_search(
     if problem.base is not None:
         m.add(seg[problem.base] == 0)
     for i in range(n):
-        if time.perf_counter() - t0 > 0.5 * time_s:  # building the model would eat the budget
+        if time.perf_counter() - t0 > build_share * time_s:  # building the model would eat the budget
             return SegmentOutcome(None, -math.inf, "too large to build in time", time.perf_counter() - t0)
         for j in bits(pred[i]):
             split = (cp.cd > 0 and not open_dirs[i] & open_dirs[j]) or (
@@ -533,7 +547,8 @@ def segment_search(
             m.add(sum(dcs) >= int(term_counts[0]))
         if tcs:
             m.add(sum(tcs) >= int(term_counts[1]))
-    m.minimize(sum(terms))
+    if not refute:
+        m.minimize(sum(terms))
     # hint: the plan's own segments
     index = {nm: b for b, nm in enumerate(cp.tool_names)}
     k, hd, ht = 0, [0] * K, [0] * K
@@ -570,8 +585,8 @@ def segment_search(
     if st not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         # the objective bound holds with no solution found too (UNKNOWN)
         lb = math.inf if st == cp_model.INFEASIBLE else solver.best_objective_bound / s_ + const
-        return SegmentOutcome(None, lb, name, time.perf_counter() - t0)
-    lb = solver.best_objective_bound / s_ + const
+        return SegmentOutcome(None, min(lb, cap), name, time.perf_counter() - t0)
+    lb = min(solver.best_objective_bound / s_ + const, cap)
     segs = [solver.value(seg[i]) for i in range(n)]
     da = [next((a for a, za in z[i].items() if solver.value(za)), -1) for i in range(n)]
     seq = _linearise(problem, segs, da)
@@ -613,6 +628,99 @@ def _linearise(problem: Problem, segs: list[int], da: list[int]) -> list[int] | 
             out.append(i)
             placed |= 1 << i
     return out
+
+
+def segment_deepening(
+    problem: Problem,
+    objective: Objective,
+    time_s: float,
+    hint: list[int],
+    cp: Compiled | None = None,
+    seed: int = 0,
+    max_cells: int = 40_000,
+    lower: float = -math.inf,
+    term_counts: tuple[int, int] | None = None,
+) -> SegmentOutcome:
+    """The run relaxation's bound by deepening: ever more segments, each model small.
+
+    :func:`segment_search` with ``segments`` K proves ``K * unit`` (plus the constant)
+    when no sequence of at most K segments exists, and such a model, below the optimum,
+    is refuted as a feasibility problem (no objective) in a fraction of a second where the
+    full model (``cost(hint) + 1`` segments) proves little in the same time (200 parts,
+    tool changes alone: 25 in 2.8 s by the refutations, nothing in 3.7 s by the full
+    model). From the proven ``lower`` (a cost), K grows by a step (a quarter of the way to
+    the hint's segment count); each refuted K is the new floor; a try that runs out of
+    time halves the step. The last try, when the step reaches the first K no try decided
+    or a try finds a solution, optimises a model a little above the floor with the rest
+    of the time: its proven bound (the relaxation's optimum when OPTIMAL), never below the
+    floor, and its sequence. Every bound returned is one of the whole problem (the
+    docstring of :func:`segment_search`). ``lower_bound`` -inf: nothing proven (not
+    modelled, too large).
+    """
+    t0 = time.perf_counter()
+    end = t0 + time_s
+    cp = cp or compile_problem(problem, objective)
+    none = SegmentOutcome(None, -math.inf, "not modelled", 0.0)
+    if supports(problem, objective, cp) is not None or cp.cd <= 0 and cp.ct <= 0:
+        return none
+    const = objective.constant(problem) + sum(cp.own)
+    unit = min(c for c in (cp.cd, cp.ct) if c > 0)
+    ev = evaluate(problem, objective, hint)
+    full = int(math.floor((ev.cost - const) / unit + 1e-9)) + 1  # the hint's segments
+    # where K starts: a cost bound L means at least (L - const) / (the dearer change) boundaries
+    lo = max(0, math.floor((lower - const) / max(cp.cd, cp.ct) + 1e-9)) if math.isfinite(lower) else 0
+    if problem.n * min(full, lo + 2) > max_cells:
+        return none  # not even the smallest model fits
+    # (no change cost is negative: every sequence costs at least the constant)
+    lb, status, seq = max(lower, const), "no time" if lo + 1 < full else "at the hint", None
+    least = 0.3 + 0.002 * problem.n  # a try's model takes about 1 ms a part to build
+    step = max(1, (full - lo) // 4)
+    unknown = full  # the fewest segments a refutation could not decide
+    tries = 0
+    while lo + 1 < full:
+        left = end - time.perf_counter()
+        if left < 0.15:
+            break
+        K = lo + step
+        if K >= unknown and step > 1:
+            step = max(1, step // 2)
+            continue
+        if K >= unknown:
+            break
+        out = segment_search(problem, objective, min(left, max(least, 0.5 * left)), hint, cp, seed + tries,
+                             max_cells, term_counts=term_counts, segments=K, refute=True,
+                             subsolvers=("default_lp", "no_lp"), build_share=0.8)
+        tries += 1
+        if out.status == "not modelled":
+            return out if tries == 1 else SegmentOutcome(seq, lb, status, time.perf_counter() - t0)
+        if out.status == "too large to build in time":
+            if end - time.perf_counter() < least:
+                break
+            continue  # (a loaded machine): the next try has the rest of the time
+        if out.status == "INFEASIBLE":
+            lo = K
+            lb, status = max(lb, const + K * unit), f"refuted {K} segments"
+            continue
+        unknown = K  # a solution with K segments (FEASIBLE, OPTIMAL), or undecided
+        if out.status in ("OPTIMAL", "FEASIBLE"):
+            break
+        step = max(1, step // 2)
+    left = end - time.perf_counter()
+    if left >= 0.15 and lo + 1 < full:
+        # refuting the optimum's own segment count is the hardest try; a model a little above
+        # the floor has solutions, and its optimisation may prove more than the floor
+        K = min(full, max(lo + 3, unknown))
+        out = segment_search(problem, objective, left, hint, cp, seed + tries, max_cells,
+                             term_counts=term_counts, segments=None if K >= full else K, build_share=0.8)
+        if out.status == "INFEASIBLE" and K >= full:
+            return SegmentOutcome(None, math.inf, "infeasible", time.perf_counter() - t0)
+        if out.status == "INFEASIBLE":
+            lb, status = max(lb, const + K * unit), f"refuted {K} segments"
+        elif math.isfinite(out.lower_bound) or out.sequence is not None:
+            if out.lower_bound > lb or out.status == "OPTIMAL":
+                lb, status = max(lb, out.lower_bound), f"{out.status} with {K} segments"
+            seq = out.sequence
+    return SegmentOutcome(seq, lb, status, time.perf_counter() - t0)
 
 
 def split_bound(
@@ -664,14 +772,15 @@ def split_bound(
             from .lns import improve
 
             t0 = time.perf_counter()
-            g = disassemble(problem, max(cp1.cd, 0.0), max(cp1.ct, 0.0), 200_000, t0 + 0.1 * left)
+            g = disassemble(problem, max(cp1.cd, 0.0), max(cp1.ct, 0.0), 200_000, t0 + 0.05 * left)
             h = hint
-            if g.sequence is not None:
-                h, _ = improve(problem, obj, g.sequence, t0 + 0.2 * left, cp=cp1)
+            if g.sequence is not None:  # (the deepening's models do not grow with the hint's cost)
+                h, _ = improve(problem, obj, g.sequence, t0 + 0.1 * left, cp=cp1)
                 if evaluate(problem, obj, hint).cost < evaluate(problem, obj, h).cost:
                     h = hint
             left -= time.perf_counter() - t0
-            out = segment_search(problem, obj, left, h, cp1, int(rng.integers(0, 2**31)), max_cells)
+            out = segment_deepening(problem, obj, left, h, cp1, int(rng.integers(0, 2**31)), max_cells,
+                                    lower=cheap)
             how[term] = out.status
             if out.lower_bound == math.inf:
                 return math.inf, how

@@ -369,10 +369,12 @@ class LargeNeighbourhoodSearch(Planner):
             )
             ev = evaluate(problem, objective, start)
             if use_cp and ev.cost > lb + 1e-9:
-                from .cpsat import segment_search, split_bound
+                from .cpsat import split_bound
 
                 # each change term alone is quick to prove; their sum bounds the whole
-                sb, how = split_bound(problem, objective, cp, start, 0.3 * total, end - 0.05, rng,
+                # each term 0.3 of the budget, and half of SA's share where SA does not run
+                each = 0.3 + (0.5 * float(p["sa_share"]) if problem.n > int(p["sa_max_n"]) else 0.0)
+                sb, how = split_bound(problem, objective, cp, start, each * total, end - 0.05, rng,
                                       int(p["cpsat_split_cells"]))
                 extra["cpsat_split"] = {k: v for k, v in how.items() if k != "counts"}
                 lb = max(lb, sb)
@@ -390,13 +392,13 @@ class LargeNeighbourhoodSearch(Planner):
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = s2, ev2
             if use_cp and ev.cost > lb + 1e-9:
-                from .cpsat import segment_search
+                from .cpsat import segment_deepening
 
                 secs = min(cshare * total, end - time.perf_counter() - 0.05)
                 got = None
                 if ev.cost > lb + 1e-9 and secs > 0.2:
-                    got = segment_search(problem, objective, secs, start, cp, int(rng.integers(0, 2**31)),
-                                         int(p["cpsat_max_cells"]), term_counts=how.get("counts"))
+                    got = segment_deepening(problem, objective, secs, start, cp, int(rng.integers(0, 2**31)),
+                                            int(p["cpsat_max_cells"]), lower=lb, term_counts=how.get("counts"))
                 if got is not None and got.status != "not modelled":
                     extra["cpsat"] = {"status": got.status, "s": round(got.elapsed_s, 3),
                                       "bound": got.lower_bound if math.isfinite(got.lower_bound) else None}

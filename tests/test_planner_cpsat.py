@@ -8,7 +8,13 @@ from asmplan.errors import InfeasibleError, PlanningError
 from asmplan.model import Model, PartInfo, ToolChoice
 from asmplan.planner import Budget, Objective, Problem, evaluate, solve
 from asmplan.planner.bounds import compile_problem
-from asmplan.planner.cpsat import segment_search, solve_cpsat, split_bound, supports
+from asmplan.planner.cpsat import (
+    segment_deepening,
+    segment_search,
+    solve_cpsat,
+    split_bound,
+    supports,
+)
 from asmplan.planner.greedy import disassemble
 from asmplan.planner.synthetic import random_model, random_product
 from hypothesis import HealthCheck, given, settings
@@ -71,7 +77,9 @@ def test_split_bound_never_exceeds_the_brute_force_optimum(p, k):
     assert lb <= best + 1e-9
     # each term alone is proven on these sizes (on the run relaxation, which may be below
     # the term's own optimum: the order inside a segment is free)
-    assert how["direction_changes"] == how["tool_changes"] == "OPTIMAL"
+    # (the deepening's status: its last model optimal, every fewer segments refuted, or the
+    # cheap bound already at the hint's cost)
+    assert all(how[t].startswith(("OPTIMAL", "refuted", "at the hint")) for t in ("direction_changes", "tool_changes")), how
     only_d = Objective(obj.form, {**obj.weights, "tool_changes": 0.0}, 0.0, obj.reorientation_s)
     only_t = Objective(obj.form, {**obj.weights, "direction_changes": 0.0}, obj.tool_change_s, 0.0)
     base = obj.constant(p) + float(p.task_time_s.sum()) * obj.w("time")
@@ -101,6 +109,60 @@ def test_split_bound_falls_back_to_each_terms_cheap_bound(p, k, cells):
         only_t = Objective(obj.form, {**obj.weights, "direction_changes": 0.0}, obj.tool_change_s, 0.0)
         base = obj.constant(p) + sum(compile_problem(p, obj).own)
         assert lb == pytest.approx(lower_bound(p, only_d) + lower_bound(p, only_t) - base)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models(), st.sampled_from(range(len(OBJECTIVES))))
+def test_a_run_relaxation_of_fewer_segments_still_bounds_the_brute_force_optimum(p, k):
+    """segment_search with K segments (below the hint's): min(model bound, K * unit) bounds
+    every sequence, and no solution proves K * unit, for every K."""
+    obj = OBJECTIVES[k]
+    best = optimum(p, obj)
+    g = disassemble(p)
+    if best == float("inf"):
+        return
+    cp = compile_problem(p, obj)
+    if supports(p, obj, cp) is not None:
+        return
+    const = obj.constant(p) + sum(cp.own)
+    unit = min(c for c in (cp.cd, cp.ct) if c > 0)
+    full = round((evaluate(p, obj, g.sequence).cost - const) / unit) + 1
+    fewest = None  # the fewest segments any feasible sequence needs, by brute force
+    for K in range(1, full + 1):
+        for refute in (False, True):
+            out = segment_search(p, obj, 5.0, g.sequence, cp, segments=K, refute=refute)
+            assert out.lower_bound <= best + 1e-9, (K, refute, out)
+            if out.status == "INFEASIBLE":
+                assert out.lower_bound == pytest.approx(const + K * unit)
+                assert fewest is None
+            elif fewest is None and out.status in ("OPTIMAL", "FEASIBLE"):
+                fewest = K
+    deep = segment_deepening(p, obj, 5.0, g.sequence, cp)
+    assert deep.lower_bound <= best + 1e-9
+    # on these sizes the deepening proves the relaxation's optimum, never less than the floor
+    # every refutation proved
+    assert deep.lower_bound >= const + ((fewest or full) - 1) * unit - 1e-9
+    if deep.sequence is not None and p.is_feasible(deep.sequence):
+        assert evaluate(p, obj, deep.sequence).cost >= best - 1e-9
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_deepening_bounds_stay_below_the_astar_optimum_at_20_parts(seed):
+    p = Problem.from_model(random_product(20, seed=seed))
+    obj = Objective()
+    a = solve(p, obj, "exact", budget=Budget(time_s=60))
+    assert a.optimal
+    cp = compile_problem(p, obj)
+    g = disassemble(p)
+    sb, how = split_bound(p, obj, cp, g.sequence, 2.0, float("inf"), np.random.default_rng(seed))
+    assert sb <= a.evaluation.cost + 1e-9
+    deep = segment_deepening(p, obj, 3.0, g.sequence, cp, lower=sb, term_counts=how["counts"])
+    assert sb - 1e-9 <= deep.lower_bound <= a.evaluation.cost + 1e-9
+    for term in ("direction_changes", "tool_changes"):  # each term alone too
+        w = {"tool_changes": 0.0} if term == "direction_changes" else {"direction_changes": 0.0}
+        o1 = Objective("weighted", w)
+        d1 = segment_deepening(p, o1, 2.0, g.sequence)
+        assert d1.lower_bound <= solve(p, o1, "exact", budget=Budget(time_s=60)).evaluation.cost + 1e-9
 
 
 def test_run_relaxation_proves_the_20_part_product():
