@@ -424,7 +424,11 @@ def segment_search(
     a sequence with more than K segments has at least K boundaries, each changing
     something (at least ``unit``, the cheaper change cost), so the bound returned is
     ``min(model bound, K * unit)`` (plus the constant), and a model with no solution
-    proves ``K * unit``, not infeasibility.
+    proves ``K * unit``, not infeasibility. ``refute``: no objective (a feasibility
+    problem, refuted faster); when every change cost is a multiple of ``unit`` it also caps
+    the changes' cost at ``(K - 1) * unit`` (a sequence that cheap has at most K - 1
+    boundaries, so it is a solution), so a refutation proves ``K * unit`` of the cost
+    itself, where the segment count alone proves less when one boundary may change both.
     """
     t0 = time.perf_counter()  # before the import: the first one takes most of a second
     from ortools.sat.python import cp_model
@@ -549,6 +553,10 @@ def segment_search(
             m.add(sum(tcs) >= int(term_counts[1]))
     if not refute:
         m.minimize(sum(terms))
+    elif cap < math.inf and _multiples(cp, unit):
+        # no sequence costs (K - 1) x unit or less: every cost is a multiple of unit, so a
+        # refuted model proves K x unit, and one of at most K - 1 boundaries is all it needs
+        m.add(sum(terms) <= round((K - 1) * unit * s_))
     # hint: the plan's own segments
     index = {nm: b for b, nm in enumerate(cp.tool_names)}
     k, hd, ht = 0, [0] * K, [0] * K
@@ -591,6 +599,11 @@ def segment_search(
     da = [next((a for a, za in z[i].items() if solver.value(za)), -1) for i in range(n)]
     seq = _linearise(problem, segs, da)
     return SegmentOutcome(seq, lb, name, time.perf_counter() - t0)
+
+
+def _multiples(cp: Compiled, unit: float) -> bool:
+    """Every change cost is a whole multiple of ``unit`` (so is every sequence's)."""
+    return all(abs(c / unit - round(c / unit)) < 1e-9 for c in (cp.cd, cp.ct) if c > 0)
 
 
 def _blockers(problem: Problem, i: int, a: int) -> int:
@@ -667,8 +680,12 @@ def segment_deepening(
     unit = min(c for c in (cp.cd, cp.ct) if c > 0)
     ev = evaluate(problem, objective, hint)
     full = int(math.floor((ev.cost - const) / unit + 1e-9)) + 1  # the hint's segments
-    # where K starts: a cost bound L means at least (L - const) / (the dearer change) boundaries
-    lo = max(0, math.floor((lower - const) / max(cp.cd, cp.ct) + 1e-9)) if math.isfinite(lower) else 0
+    # where K starts. A refuted K proves a cost of K x unit; with every cost a multiple of
+    # unit the refutation caps the cost at (K - 1) x unit (segment_search), so a cost bound
+    # L is the floor (L - const) / unit; else it says at least (L - const) / (the dearer
+    # change) boundaries
+    per = unit if _multiples(cp, unit) else max(cp.cd, cp.ct)
+    lo = max(0, math.floor((lower - const) / per + 1e-9)) if math.isfinite(lower) else 0
     if problem.n * min(full, lo + 2) > max_cells:
         return none  # not even the smallest model fits
     # (no change cost is negative: every sequence costs at least the constant)

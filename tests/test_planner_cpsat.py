@@ -127,16 +127,20 @@ def test_a_run_relaxation_of_fewer_segments_still_bounds_the_brute_force_optimum
     const = obj.constant(p) + sum(cp.own)
     unit = min(c for c in (cp.cd, cp.ct) if c > 0)
     full = round((evaluate(p, obj, g.sequence).cost - const) / unit) + 1
-    fewest = None  # the fewest segments any feasible sequence needs, by brute force
+    # the fewest segments a solution needs: the optimising model, the refutation (which also
+    # caps the cost at (K - 1) x unit when every change cost is a multiple of unit)
+    fewest: dict[bool, int | None] = {False: None, True: None}
     for K in range(1, full + 1):
         for refute in (False, True):
             out = segment_search(p, obj, 5.0, g.sequence, cp, segments=K, refute=refute)
             assert out.lower_bound <= best + 1e-9, (K, refute, out)
             if out.status == "INFEASIBLE":
                 assert out.lower_bound == pytest.approx(const + K * unit)
-                assert fewest is None
-            elif fewest is None and out.status in ("OPTIMAL", "FEASIBLE"):
-                fewest = K
+                assert fewest[refute] is None  # more segments never lose a solution
+            elif fewest[refute] is None and out.status in ("OPTIMAL", "FEASIBLE"):
+                fewest[refute] = K
+    assert (fewest[True] or full) >= (fewest[False] or full)
+    fewest = fewest[False]
     deep = segment_deepening(p, obj, 5.0, g.sequence, cp)
     assert deep.lower_bound <= best + 1e-9
     # on these sizes the deepening proves the relaxation's optimum, never less than the floor
