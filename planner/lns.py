@@ -256,6 +256,55 @@ def _annealed(problem: Problem, objective: Objective, seconds: float, end: float
     return list(r.sequence) if r.evaluation.feasible else None
 
 
+def anneal(problem: Problem, objective: Objective, sequence: list[int], deadline: float,
+           rng: np.random.Generator, t_start: float = 1.0, t_end: float = 0.05,
+           max_moves: int | None = None) -> list[int]:
+    """Annealing from a good plan (lns's own move, not seed 001's SA as published).
+
+    Neighbours: a block of 1-4 consecutive steps moved elsewhere (long moves the windows
+    cannot make: a run of one direction and tool joining another far away); only feasible
+    neighbours are scored (the fast scorer, :class:`.fastscore.FastCost`); Metropolis
+    acceptance at a temperature falling geometrically from ``t_start`` to ``t_end`` (in
+    cost units) as the deadline nears (or, with ``max_moves``, as the moves run out: the
+    same rng then gives the same answer), so it starts near the plan and ends a descent.
+    Returns the best sequence met (``sequence`` itself when the scorer declines)."""
+    from .fastscore import FastCost
+
+    fc = FastCost(problem, objective)
+    if not fc.ok or len(sequence) < 3:
+        return list(sequence)
+    cur = list(sequence)
+    cc, _ = fc.cost(cur)
+    best, bc = cur, cc
+    n = len(cur)
+    t0 = time.perf_counter()
+    span = max(deadline - t0, 1e-9)
+    moves = 0
+    while True:
+        now = time.perf_counter()
+        if now >= deadline or max_moves is not None and moves >= max_moves:
+            break
+        moves += 1
+        frac = moves / max_moves if max_moves is not None else (now - t0) / span
+        temp = t_start * (t_end / t_start) ** min(frac, 1.0)
+        length = 1 + int(rng.integers(0, 4))
+        i = int(rng.integers(0, n - length + 1))
+        block = cur[i:i + length]
+        rest = cur[:i] + cur[i + length:]
+        j = int(rng.integers(0, len(rest) + 1))
+        if j == i:
+            continue
+        q = rest[:j] + block + rest[j:]
+        if not problem.is_feasible(q):
+            continue
+        qc, _ = fc.cost(q)
+        if qc <= cc or rng.random() < math.exp((cc - qc) / temp):
+            cur, cc = q, qc
+            if qc < bc - EPS:
+                best, bc = q, qc
+    return best
+
+
 def _cpsat_models(problem: Problem, objective: Objective, cp: Compiled) -> bool:
     """Whether OR-Tools is installed and its run relaxation models ``objective``."""
     try:  # the first import takes most of a second: before the phases share the budget
@@ -306,6 +355,8 @@ class LargeNeighbourhoodSearch(Planner):
         "cpsat_split_cells": 30_000,  # the same for each change term alone (the split bound)
         "sa_share": 0.25,  # share of the budget for simulated annealing (seed 001), polished
         "sa_max_n": 80,  # ... on problems of at most this many parts
+        "anneal_share": 0.3,  # share of the budget for lns's own annealing from the best plan
+        "anneal_max_n": 100,  # ... on problems of at most this many parts (then in the restarts)
     }
 
     def solve(
@@ -391,6 +442,18 @@ class LargeNeighbourhoodSearch(Planner):
                     extra["sa_cost"] = ev2.cost
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = s2, ev2
+            if timed and float(p["anneal_share"]) > 0 and problem.n <= int(p["anneal_max_n"]) and ev.cost > lb + 1e-9:
+                # long moves from the best plan (60 parts: 36 -> 27 in 3 s where the windows
+                # and restarts stay at 28-30), polished by the windows
+                a_end = min(end - 0.05, time.perf_counter() + float(p["anneal_share"]) * total)
+                s2 = anneal(problem, objective, start, a_end, rng)
+                s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),
+                                 int(p["window"]), int(p["max_window"]), cp)
+                windows += w2
+                ev2 = evaluate(problem, objective, s2)
+                extra["anneal_cost"] = ev2.cost
+                if ev2.feasible and ev2.cost < ev.cost - 1e-9:
+                    start, ev = s2, ev2
             if use_cp and ev.cost > lb + 1e-9:
                 from .cpsat import segment_deepening
 
@@ -415,11 +478,16 @@ class LargeNeighbourhoodSearch(Planner):
             # (only under a time budget: without one the search ends when the windows do)
             restart = p["restarts"] and budget.time_s is not None
             while restart and time.perf_counter() < end and ev.cost > lb + 1e-9:
-                g2 = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, end, jitter=rng)
-                if g2.sequence is None:
-                    break
+                if restarts % 2 and problem.n <= int(p["anneal_max_n"]) and float(p["anneal_share"]) > 0:
+                    # every other restart anneals from the best plan instead
+                    s2 = anneal(problem, objective, start, min(end, time.perf_counter() + 0.15 * total), rng)
+                else:
+                    g2 = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, end, jitter=rng)
+                    if g2.sequence is None:
+                        break
+                    s2 = g2.sequence
                 s2, w2 = improve(
-                    problem, objective, g2.sequence, end, int(p["window"]), int(p["max_window"]), cp
+                    problem, objective, s2, end, int(p["window"]), int(p["max_window"]), cp
                 )
                 windows += w2
                 restarts += 1

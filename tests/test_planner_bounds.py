@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 from asmplan.model import Model, PartInfo, ToolChoice
-from asmplan.planner import Budget, Objective, Problem, solve
+from asmplan.planner import Budget, Objective, Problem, evaluate, solve
 from asmplan.planner.bounds import compile_problem
 from asmplan.planner.relax import lower_bound
 from asmplan.planner.synthetic import random_product
@@ -118,3 +118,36 @@ def test_lns_improves_the_greedy_plan_and_states_its_gap():
     assert r.evaluation.cost <= g.evaluation.cost
     assert r.lower_bound == pytest.approx(g.lower_bound)
     assert 0.0 <= r.gap < 1.0 and r.extra["windows"] > 0
+
+
+def test_lns_anneal_moves_blocks_far_and_keeps_the_plan_feasible():
+    """lns's annealing (long block moves the windows cannot make) from the greedy plan of a
+    40-part product: a feasible plan, cheaper than the greedy's (20) and the windows' alone."""
+    from asmplan.planner.greedy import disassemble
+    from asmplan.planner.lns import anneal, improve
+
+    p = Problem.from_model(random_product(40, seed=1))
+    obj = Objective()
+    g = disassemble(p, 1.0, 1.0).sequence
+    s = anneal(p, obj, g, float("inf"), np.random.default_rng(0), max_moves=10000)
+    assert p.is_feasible(s) and sorted(s) == list(range(40))
+    again = anneal(p, obj, g, float("inf"), np.random.default_rng(0), max_moves=10000)
+    assert again == s  # moves counted, not timed: the same rng, the same plan
+    cost = evaluate(p, obj, s).cost
+    windows_only = evaluate(p, obj, improve(p, obj, g)[0]).cost
+    assert cost < evaluate(p, obj, g).cost
+    assert cost < windows_only
+    assert cost >= 14  # the proven optimum (bench/optimum.py: the run relaxation in 88 s)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models(), st.sampled_from(range(len(OBJECTIVES))))
+def test_lns_under_a_time_budget_stays_feasible_and_bounded(p, k):
+    """Under a time budget lns also runs SA, its annealing and the restarts."""
+    obj = OBJECTIVES[k]
+    best = optimum(p, obj)
+    if best == float("inf"):
+        return
+    r = solve(p, obj, "lns", budget=Budget(time_s=0.4), params={"exact_share": 0.0})
+    assert r.evaluation.feasible and p.is_feasible(r.sequence)
+    assert r.lower_bound <= best + 1e-9 <= r.evaluation.cost + 1e-9
