@@ -398,6 +398,13 @@ class LargeNeighbourhoodSearch(Planner):
                     start = out.sequence
                 if first_s is None:
                     first_s = time.perf_counter() - t0
+        if start is None and lb == math.inf:
+            # the bound proves it (e.g. a part with no direction it may take, under liaison
+            # or support, where the greedy's dead end alone proves nothing)
+            from .diagnosis import diagnose
+
+            diag = diagnose(problem)
+            raise InfeasibleError("no feasible sequence: " + diag.summary(), diag)
         if start is None:
             raise PlanningError(
                 "lns: no feasible sequence found within the budget; raise it or try the exact planner"

@@ -21,7 +21,8 @@ def optimum(p: Problem, obj: Objective) -> float:
 
 
 @st.composite
-def models(draw):
+def models(draw, no_direction: bool = False):
+    """Random small problems; ``no_direction``: one part's direction list is empty."""
     n = draw(st.integers(2, 6))
     rnd = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
     density = draw(st.sampled_from([0.1, 0.3, 0.5]))
@@ -43,6 +44,9 @@ def models(draw):
     if draw(st.booleans()):
         dn = ["+x", "-x", "+y", "-y", "+z", "-z"]
         dirs = {nm: sorted({dn[int(x)] for x in rnd.integers(0, 6, size=2)}) for nm in names}
+    if no_direction:
+        dirs = dirs or {nm: list(["+x", "-x", "+y", "-y", "+z", "-z"]) for nm in names}
+        dirs[names[draw(st.integers(0, n - 1))]] = []
     ta = []
     if n >= 3 and draw(st.booleans()):
         ta = [ToolObstruction(0, 1, 2)]

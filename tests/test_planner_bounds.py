@@ -151,3 +151,36 @@ def test_lns_under_a_time_budget_stays_feasible_and_bounded(p, k):
     r = solve(p, obj, "lns", budget=Budget(time_s=0.4), params={"exact_share": 0.0})
     assert r.evaluation.feasible and p.is_feasible(r.sequence)
     assert r.lower_bound <= best + 1e-9 <= r.evaluation.cost + 1e-9
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models(), st.sampled_from(range(len(OBJECTIVES))))
+def test_a_feasible_plan_never_has_a_step_without_a_direction(p, k):
+    """The chain and family bounds (bounds.py) and the fast scorer skip a part with no
+    direction, where the evaluation restarts the direction count (a step with direction
+    -1 changes nothing, nor does the next one). That is sound because such a step only
+    occurs in an infeasible sequence: every step of a feasible one goes in along a
+    direction, so the bound is of the same count the plan pays."""
+    import itertools
+
+    obj = OBJECTIVES[k]
+    for perm in itertools.permutations(range(p.n)):
+        if p.is_feasible(perm):
+            ev = evaluate(p, obj, list(perm))
+            assert ev.feasible and all(d >= 0 for d in ev.directions)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models(no_direction=True), st.sampled_from(range(len(OBJECTIVES))))
+def test_a_part_with_no_direction_is_proven_infeasible(p, k):
+    """A part whose direction list is empty can never go in: brute force finds no sequence,
+    the bound is infinite (a proof), and the greedy and lns say infeasible, never a plan
+    whose count the reset made cheaper than the bound."""
+    from asmplan.errors import InfeasibleError
+
+    obj = OBJECTIVES[k]
+    assert optimum(p, obj) == float("inf")
+    assert lower_bound(p, obj) == float("inf")
+    for planner in ("greedy", "lns"):
+        with pytest.raises(InfeasibleError):
+            solve(p, obj, planner)
