@@ -150,7 +150,7 @@ def test_a_run_relaxation_of_fewer_segments_still_bounds_the_brute_force_optimum
         assert evaluate(p, obj, deep.sequence).cost >= best - 1e-9
 
 
-@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("seed", [1, 4])  # (seeds whose A* proofs take seconds, not ten)
 def test_deepening_bounds_stay_below_the_astar_optimum_at_20_parts(seed):
     p = Problem.from_model(random_product(20, seed=seed))
     obj = Objective()
