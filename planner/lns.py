@@ -355,7 +355,8 @@ class LargeNeighbourhoodSearch(Planner):
         "cpsat_split_cells": 30_000,  # the same for each change term alone (the split bound)
         "sa_share": 0.25,  # share of the budget for simulated annealing (seed 001), polished
         "sa_max_n": 80,  # ... on problems of at most this many parts
-        "anneal_share": 0.3,  # share of the budget for lns's own annealing from the best plan
+        "cpsat_first_cells": 1_000,  # ... before the annealing's share up to this many cells
+        "anneal_share": 0.25,  # share of the budget for lns's own annealing from the best plan
         "anneal_max_n": 100,  # ... on problems of at most this many parts (then in the restarts)
     }
 
@@ -430,17 +431,19 @@ class LargeNeighbourhoodSearch(Planner):
                 from .cpsat import split_bound
 
                 # each change term alone is quick to prove; their sum bounds the whole
-                # each term 0.3 of the budget, and half of SA's share where SA does not run
-                each = 0.3 + (0.5 * float(p["sa_share"]) if problem.n > int(p["sa_max_n"]) else 0.0)
-                sb, how = split_bound(problem, objective, cp, start, each * total, end - 0.05, rng,
+                sb, how = split_bound(problem, objective, cp, start, 0.3 * total, end - 0.05, rng,
                                       int(p["cpsat_split_cells"]))
                 extra["cpsat_split"] = {k: v for k, v in how.items() if k != "counts"}
                 lb = max(lb, sb)
             timed = budget.time_s is not None
+            annealing = timed and float(p["anneal_share"]) > 0 and problem.n <= int(p["anneal_max_n"])
             if timed and float(p["sa_share"]) > 0 and problem.n <= int(p["sa_max_n"]) and ev.cost > lb + 1e-9:
                 # simulated annealing (seed 001's, as published) finds better orders than the
                 # windows on mid-sized products; its plan is polished by the windows
-                s2 = _annealed(problem, objective, float(p["sa_share"]) * total, end, rng)
+                # (a third of its share when lns's annealing follows: from the best plan it finds
+                # more than SA's random starts, and the joint model between them needs seconds)
+                share = float(p["sa_share"]) / (3 if annealing else 1)
+                s2 = _annealed(problem, objective, share * total, end, rng)
                 if s2 is not None:
                     polish = min(end, time.perf_counter() + 0.1 * total)
                     s2, w2 = improve(problem, objective, s2, polish, int(p["window"]), int(p["max_window"]), cp)
@@ -449,26 +452,21 @@ class LargeNeighbourhoodSearch(Planner):
                     extra["sa_cost"] = ev2.cost
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = s2, ev2
-            if timed and float(p["anneal_share"]) > 0 and problem.n <= int(p["anneal_max_n"]) and ev.cost > lb + 1e-9:
-                # long moves from the best plan (60 parts: 36 -> 27 in 3 s where the windows
-                # and restarts stay at 28-30), polished by the windows
-                a_end = min(end - 0.05, time.perf_counter() + float(p["anneal_share"]) * total)
-                s2 = anneal(problem, objective, start, a_end, rng)
-                s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),
-                                 int(p["window"]), int(p["max_window"]), cp)
-                windows += w2
-                ev2 = evaluate(problem, objective, s2)
-                extra["anneal_cost"] = ev2.cost
-                if ev2.feasible and ev2.cost < ev.cost - 1e-9:
-                    start, ev = s2, ev2
             if use_cp and ev.cost > lb + 1e-9:
-                from .cpsat import segment_deepening
+                from .cpsat import segment_search
 
-                secs = min(cshare * total, end - time.perf_counter() - 0.05)
+                # the annealing after it keeps its share, except on models small enough for the
+                # joint model to prove much in seconds (40 parts, 640 cells: 9-12 in 5 s, where
+                # 3 s prove 5-6; at 60 parts, 1,700 cells, it proves no more than the split bound)
+                cells = problem.n * (int((ev.cost - const - sum(cp.own)) / max(min(cp.cd, cp.ct), 1e-9)) + 1)
+                keep = float(p["anneal_share"]) * total if annealing and cells > int(p["cpsat_first_cells"]) else 0.0
+                secs = min(cshare * total, end - time.perf_counter() - 0.05 - keep)
                 got = None
                 if ev.cost > lb + 1e-9 and secs > 0.2:
-                    got = segment_deepening(problem, objective, secs, start, cp, int(rng.integers(0, 2**31)),
-                                            int(p["cpsat_max_cells"]), lower=lb, term_counts=how.get("counts"))
+                    # the plan-sized model: its solutions are plans, and at 40-60 parts it proves
+                    # more than the deepening in the same seconds (40 parts: 9-12 against 8-10)
+                    got = segment_search(problem, objective, secs, start, cp, int(rng.integers(0, 2**31)),
+                                         int(p["cpsat_max_cells"]), term_counts=how.get("counts"))
                 if got is not None and got.status != "not modelled":
                     extra["cpsat"] = {"status": got.status, "s": round(got.elapsed_s, 3),
                                       "bound": got.lower_bound if math.isfinite(got.lower_bound) else None}
@@ -481,6 +479,18 @@ class LargeNeighbourhoodSearch(Planner):
                         ev2 = evaluate(problem, objective, s2)
                         if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                             start, ev = s2, ev2
+            if annealing and ev.cost > lb + 1e-9:
+                # long moves from the best plan (60 parts: 36 -> 27 in 3 s where the windows
+                # and restarts stay at 28-30), polished by the windows
+                a_end = min(end - 0.05 - 0.05 * total, time.perf_counter() + float(p["anneal_share"]) * total)
+                s2 = anneal(problem, objective, start, a_end, rng)
+                s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),
+                                 int(p["window"]), int(p["max_window"]), cp)
+                windows += w2
+                ev2 = evaluate(problem, objective, s2)
+                extra["anneal_cost"] = ev2.cost
+                if ev2.feasible and ev2.cost < ev.cost - 1e-9:
+                    start, ev = s2, ev2
             # iterated: greedy plans with their ties broken at random, each improved the same way
             # (only under a time budget: without one the search ends when the windows do)
             restart = p["restarts"] and budget.time_s is not None
