@@ -355,8 +355,7 @@ class LargeNeighbourhoodSearch(Planner):
         "cpsat_split_cells": 30_000,  # the same for each change term alone (the split bound)
         "sa_share": 0.25,  # share of the budget for simulated annealing (seed 001), polished
         "sa_max_n": 80,  # ... on problems of at most this many parts
-        "cpsat_first_cells": 1_000,  # ... before the annealing's share up to this many cells
-        "anneal_share": 0.25,  # share of the budget for lns's own annealing from the best plan
+        "anneal_share": 0.0,  # share of the budget for lns's own annealing from the best plan (0: off)
         "anneal_max_n": 100,  # ... on problems of at most this many parts (then in the restarts)
     }
 
@@ -440,10 +439,7 @@ class LargeNeighbourhoodSearch(Planner):
             if timed and float(p["sa_share"]) > 0 and problem.n <= int(p["sa_max_n"]) and ev.cost > lb + 1e-9:
                 # simulated annealing (seed 001's, as published) finds better orders than the
                 # windows on mid-sized products; its plan is polished by the windows
-                # (a third of its share when lns's annealing follows: from the best plan it finds
-                # more than SA's random starts, and the joint model between them needs seconds)
-                share = float(p["sa_share"]) / (3 if annealing else 1)
-                s2 = _annealed(problem, objective, share * total, end, rng)
+                s2 = _annealed(problem, objective, float(p["sa_share"]) * total, end, rng)
                 if s2 is not None:
                     polish = min(end, time.perf_counter() + 0.1 * total)
                     s2, w2 = improve(problem, objective, s2, polish, int(p["window"]), int(p["max_window"]), cp)
@@ -452,15 +448,22 @@ class LargeNeighbourhoodSearch(Planner):
                     extra["sa_cost"] = ev2.cost
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = s2, ev2
+            if annealing and ev.cost > lb + 1e-9:
+                # long moves from the best plan (60 parts: 36 -> 27 in 3 s where the windows
+                # and restarts stay at 28-30), polished by the windows
+                a_end = min(end - 0.05, time.perf_counter() + float(p["anneal_share"]) * total)
+                s2 = anneal(problem, objective, start, a_end, rng)
+                s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),
+                                 int(p["window"]), int(p["max_window"]), cp)
+                windows += w2
+                ev2 = evaluate(problem, objective, s2)
+                extra["anneal_cost"] = ev2.cost
+                if ev2.feasible and ev2.cost < ev.cost - 1e-9:
+                    start, ev = s2, ev2
             if use_cp and ev.cost > lb + 1e-9:
                 from .cpsat import segment_search
 
-                # the annealing after it keeps its share, except on models small enough for the
-                # joint model to prove much in seconds (40 parts, 640 cells: 9-12 in 5 s, where
-                # 3 s prove 5-6; at 60 parts, 1,700 cells, it proves no more than the split bound)
-                cells = problem.n * (int((ev.cost - const - sum(cp.own)) / max(min(cp.cd, cp.ct), 1e-9)) + 1)
-                keep = float(p["anneal_share"]) * total if annealing and cells > int(p["cpsat_first_cells"]) else 0.0
-                secs = min(cshare * total, end - time.perf_counter() - 0.05 - keep)
+                secs = min(cshare * total, end - time.perf_counter() - 0.05)
                 got = None
                 if ev.cost > lb + 1e-9 and secs > 0.2:
                     # the plan-sized model: its solutions are plans, and at 40-60 parts it proves
@@ -479,18 +482,6 @@ class LargeNeighbourhoodSearch(Planner):
                         ev2 = evaluate(problem, objective, s2)
                         if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                             start, ev = s2, ev2
-            if annealing and ev.cost > lb + 1e-9:
-                # long moves from the best plan (60 parts: 36 -> 27 in 3 s where the windows
-                # and restarts stay at 28-30), polished by the windows
-                a_end = min(end - 0.05 - 0.05 * total, time.perf_counter() + float(p["anneal_share"]) * total)
-                s2 = anneal(problem, objective, start, a_end, rng)
-                s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),
-                                 int(p["window"]), int(p["max_window"]), cp)
-                windows += w2
-                ev2 = evaluate(problem, objective, s2)
-                extra["anneal_cost"] = ev2.cost
-                if ev2.feasible and ev2.cost < ev.cost - 1e-9:
-                    start, ev = s2, ev2
             # iterated: greedy plans with their ties broken at random, each improved the same way
             # (only under a time budget: without one the search ends when the windows do)
             restart = p["restarts"] and budget.time_s is not None
