@@ -449,8 +449,8 @@ class LargeNeighbourhoodSearch(Planner):
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = s2, ev2
             if annealing and ev.cost > lb + 1e-9:
-                # long moves from the best plan (60 parts: 36 -> 27 in 3 s where the windows
-                # and restarts stay at 28-30), polished by the windows
+                # long moves from the best plan, polished by the windows (a 36-cost 60-part plan:
+                # 27 in 3 s; after SA it found nothing SA had not, so anneal_share is 0 by default)
                 a_end = min(end - 0.05, time.perf_counter() + float(p["anneal_share"]) * total)
                 s2 = anneal(problem, objective, start, a_end, rng)
                 s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),

@@ -143,12 +143,13 @@ def test_lns_anneal_moves_blocks_far_and_keeps_the_plan_feasible():
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models(), st.sampled_from(range(len(OBJECTIVES))))
 def test_lns_under_a_time_budget_stays_feasible_and_bounded(p, k):
-    """Under a time budget lns also runs SA, its annealing and the restarts."""
+    """Under a time budget lns also runs SA and the restarts (and, asked, its annealing)."""
+    params = {"exact_share": 0.0, "anneal_share": 0.3 if k == 0 else 0.0}
     obj = OBJECTIVES[k]
     best = optimum(p, obj)
     if best == float("inf"):
         return
-    r = solve(p, obj, "lns", budget=Budget(time_s=0.4), params={"exact_share": 0.0})
+    r = solve(p, obj, "lns", budget=Budget(time_s=0.4), params=params)
     assert r.evaluation.feasible and p.is_feasible(r.sequence)
     assert r.lower_bound <= best + 1e-9 <= r.evaluation.cost + 1e-9
 
