@@ -256,6 +256,55 @@ def _annealed(problem: Problem, objective: Objective, seconds: float, end: float
     return list(r.sequence) if r.evaluation.feasible else None
 
 
+def anneal(problem: Problem, objective: Objective, sequence: list[int], deadline: float,
+           rng: np.random.Generator, t_start: float = 1.0, t_end: float = 0.05,
+           max_moves: int | None = None) -> list[int]:
+    """Annealing from a good plan (lns's own move, not seed 001's SA as published).
+
+    Neighbours: a block of 1-4 consecutive steps moved elsewhere (long moves the windows
+    cannot make: a run of one direction and tool joining another far away); only feasible
+    neighbours are scored (the fast scorer, :class:`.fastscore.FastCost`); Metropolis
+    acceptance at a temperature falling geometrically from ``t_start`` to ``t_end`` (in
+    cost units) as the deadline nears (or, with ``max_moves``, as the moves run out: the
+    same rng then gives the same answer), so it starts near the plan and ends a descent.
+    Returns the best sequence met (``sequence`` itself when the scorer declines)."""
+    from .fastscore import FastCost
+
+    fc = FastCost(problem, objective)
+    if not fc.ok or len(sequence) < 3:
+        return list(sequence)
+    cur = list(sequence)
+    cc, _ = fc.cost(cur)
+    best, bc = cur, cc
+    n = len(cur)
+    t0 = time.perf_counter()
+    span = max(deadline - t0, 1e-9)
+    moves = 0
+    while True:
+        now = time.perf_counter()
+        if now >= deadline or max_moves is not None and moves >= max_moves:
+            break
+        moves += 1
+        frac = moves / max_moves if max_moves is not None else (now - t0) / span
+        temp = t_start * (t_end / t_start) ** min(frac, 1.0)
+        length = 1 + int(rng.integers(0, 4))
+        i = int(rng.integers(0, n - length + 1))
+        block = cur[i:i + length]
+        rest = cur[:i] + cur[i + length:]
+        j = int(rng.integers(0, len(rest) + 1))
+        if j == i:
+            continue
+        q = rest[:j] + block + rest[j:]
+        if not problem.is_feasible(q):
+            continue
+        qc, _ = fc.cost(q)
+        if qc <= cc or rng.random() < math.exp((cc - qc) / temp):
+            cur, cc = q, qc
+            if qc < bc - EPS:
+                best, bc = q, qc
+    return best
+
+
 def _cpsat_models(problem: Problem, objective: Objective, cp: Compiled) -> bool:
     """Whether OR-Tools is installed and its run relaxation models ``objective``."""
     try:  # the first import takes most of a second: before the phases share the budget
@@ -306,6 +355,8 @@ class LargeNeighbourhoodSearch(Planner):
         "cpsat_split_cells": 30_000,  # the same for each change term alone (the split bound)
         "sa_share": 0.25,  # share of the budget for simulated annealing (seed 001), polished
         "sa_max_n": 80,  # ... on problems of at most this many parts
+        "anneal_share": 0.0,  # share of the budget for lns's own annealing from the best plan (0: off)
+        "anneal_max_n": 100,  # ... on problems of at most this many parts (then in the restarts)
     }
 
     def solve(
@@ -347,6 +398,13 @@ class LargeNeighbourhoodSearch(Planner):
                     start = out.sequence
                 if first_s is None:
                     first_s = time.perf_counter() - t0
+        if start is None and lb == math.inf:
+            # the bound proves it (e.g. a part with no direction it may take, under liaison
+            # or support, where the greedy's dead end alone proves nothing)
+            from .diagnosis import diagnose
+
+            diag = diagnose(problem)
+            raise InfeasibleError("no feasible sequence: " + diag.summary(), diag)
         if start is None:
             raise PlanningError(
                 "lns: no feasible sequence found within the budget; raise it or try the exact planner"
@@ -369,7 +427,7 @@ class LargeNeighbourhoodSearch(Planner):
             )
             ev = evaluate(problem, objective, start)
             if use_cp and ev.cost > lb + 1e-9:
-                from .cpsat import segment_search, split_bound
+                from .cpsat import split_bound
 
                 # each change term alone is quick to prove; their sum bounds the whole
                 sb, how = split_bound(problem, objective, cp, start, 0.3 * total, end - 0.05, rng,
@@ -377,6 +435,7 @@ class LargeNeighbourhoodSearch(Planner):
                 extra["cpsat_split"] = {k: v for k, v in how.items() if k != "counts"}
                 lb = max(lb, sb)
             timed = budget.time_s is not None
+            annealing = timed and float(p["anneal_share"]) > 0 and problem.n <= int(p["anneal_max_n"])
             if timed and float(p["sa_share"]) > 0 and problem.n <= int(p["sa_max_n"]) and ev.cost > lb + 1e-9:
                 # simulated annealing (seed 001's, as published) finds better orders than the
                 # windows on mid-sized products; its plan is polished by the windows
@@ -389,12 +448,26 @@ class LargeNeighbourhoodSearch(Planner):
                     extra["sa_cost"] = ev2.cost
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = s2, ev2
+            if annealing and ev.cost > lb + 1e-9:
+                # long moves from the best plan, polished by the windows (a 36-cost 60-part plan:
+                # 27 in 3 s; after SA it found nothing SA had not, so anneal_share is 0 by default)
+                a_end = min(end - 0.05, time.perf_counter() + float(p["anneal_share"]) * total)
+                s2 = anneal(problem, objective, start, a_end, rng)
+                s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),
+                                 int(p["window"]), int(p["max_window"]), cp)
+                windows += w2
+                ev2 = evaluate(problem, objective, s2)
+                extra["anneal_cost"] = ev2.cost
+                if ev2.feasible and ev2.cost < ev.cost - 1e-9:
+                    start, ev = s2, ev2
             if use_cp and ev.cost > lb + 1e-9:
                 from .cpsat import segment_search
 
                 secs = min(cshare * total, end - time.perf_counter() - 0.05)
                 got = None
                 if ev.cost > lb + 1e-9 and secs > 0.2:
+                    # the plan-sized model: its solutions are plans, and at 40-60 parts it proves
+                    # more than the deepening in the same seconds (40 parts: 9-12 against 8-10)
                     got = segment_search(problem, objective, secs, start, cp, int(rng.integers(0, 2**31)),
                                          int(p["cpsat_max_cells"]), term_counts=how.get("counts"))
                 if got is not None and got.status != "not modelled":
@@ -413,11 +486,16 @@ class LargeNeighbourhoodSearch(Planner):
             # (only under a time budget: without one the search ends when the windows do)
             restart = p["restarts"] and budget.time_s is not None
             while restart and time.perf_counter() < end and ev.cost > lb + 1e-9:
-                g2 = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, end, jitter=rng)
-                if g2.sequence is None:
-                    break
+                if restarts % 2 and problem.n <= int(p["anneal_max_n"]) and float(p["anneal_share"]) > 0:
+                    # every other restart anneals from the best plan instead
+                    s2 = anneal(problem, objective, start, min(end, time.perf_counter() + 0.15 * total), rng)
+                else:
+                    g2 = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, end, jitter=rng)
+                    if g2.sequence is None:
+                        break
+                    s2 = g2.sequence
                 s2, w2 = improve(
-                    problem, objective, g2.sequence, end, int(p["window"]), int(p["max_window"]), cp
+                    problem, objective, s2, end, int(p["window"]), int(p["max_window"]), cp
                 )
                 windows += w2
                 restarts += 1
