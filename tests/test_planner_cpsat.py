@@ -9,6 +9,7 @@ from asmplan.model import Model, PartInfo, ToolChoice
 from asmplan.planner import Budget, Objective, Problem, evaluate, solve
 from asmplan.planner.bounds import compile_problem
 from asmplan.planner.cpsat import (
+    plan_cpsat,
     segment_deepening,
     segment_search,
     solve_cpsat,
@@ -244,3 +245,17 @@ def test_lns_cpsat_bounds_stay_below_the_astar_optimum(seed):
     from asmplan.planner.relax import lower_bound
 
     assert r.lower_bound >= lower_bound(p, obj) - 1e-9
+
+
+def test_cpsat_on_a_large_model_under_a_short_budget_hands_back_the_greedy_plan():
+    """Issue 17: `plan --param method=cpsat --budget-s 2` on 1,500 parts ended with "no feasible
+    sequence found within the budget" (exit 1): the greedy start got 10 % of the budget and gave
+    up. On a monotone problem it now goes on hurried, so the plan is the greedy one, feasible,
+    with the cheap bound below it and not said to be optimal."""
+    problem = Problem.from_model(random_model(1500, 0, task_times=True))
+    objective = Objective()
+    r = plan_cpsat(problem, objective, Budget(time_s=0.2), np.random.default_rng(0), {})
+    assert r.sequence is not None and problem.is_feasible(r.sequence)
+    cost = evaluate(problem, objective, r.sequence).cost
+    assert r.evaluation.cost == cost and r.optimal is False
+    assert 0 < r.lower_bound < cost and r.gap == pytest.approx((cost - r.lower_bound) / cost)
