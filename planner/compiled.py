@@ -200,6 +200,19 @@ def _ragged(lists) -> tuple[np.ndarray, np.ndarray]:
     return start, np.asarray(flat, dtype=np.int64) if flat else np.zeros(0, dtype=np.int64)
 
 
+def _blocking(problem: Problem, W: int) -> np.ndarray:
+    """Per direction and part, the parts that block it (geometry and grasp resources) as
+    (D, n, W) words; one empty direction where the problem has none."""
+    D = len(problem.direction_names)
+    block = np.zeros((max(D, 1), problem.n, W), dtype=np.uint64)
+    for a in range(D):
+        ms = list(problem.block_mask[a])
+        if problem.grasp_block is not None:
+            ms = [x | y for x, y in zip(ms, problem.grasp_block[a], strict=True)]
+        block[a] = _rows(ms, W)
+    return block
+
+
 def tables(problem: Problem, cp: Compiled) -> tuple:
     """The kernels' tables of (problem, objective): a tuple whose layout ``_kernels`` unpacks.
 
@@ -215,7 +228,6 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
     weight), 29 the stability credits' (supporting part, value) pairs.
     """
     n, W = problem.n, nwords(problem.n)
-    D = len(problem.direction_names)
     o = problem.options
     pred = _rows(problem.pred_mask, W)
     or_start, _ = _ragged(problem.or_mask or [[] for _ in range(n)])
@@ -228,12 +240,7 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
     liaison = _rows(problem.liaison_mask if use_lia else zero, W)
     support = _rows(problem.support_mask if use_sup else zero, W)
     toolblock = _rows(problem.tool_block_mask if use_tb else zero, W)
-    block = np.zeros((max(D, 1), n, W), dtype=np.uint64)
-    for a in range(D):
-        ms = list(problem.block_mask[a])
-        if problem.grasp_block is not None:
-            ms = [x | y for x, y in zip(ms, problem.grasp_block[a], strict=True)]
-        block[a] = _rows(ms, W)
+    block = _blocking(problem, W)
     allowed_start, allowed_dirs = _ragged(problem.allowed)
     can_start = np.array([problem.can_start(i) for i in range(n)], dtype=np.int64)
     own = np.asarray(cp.own, dtype=np.float64)
@@ -290,7 +297,6 @@ def scorer(fc):
         return None
     p = fc.problem
     n, W = p.n, nwords(p.n)
-    D = len(p.direction_names)
     o = p.options
     use_lia = bool(o.require_liaison and p.liaison_mask is not None)
     use_sup = bool(o.require_stability and p.support_mask is not None)
@@ -299,12 +305,7 @@ def scorer(fc):
     or_lists = p.or_mask or [[] for _ in range(n)]
     or_start, _ = _ragged(or_lists)
     or_flat = [g for gs in or_lists for g in gs]
-    block = np.zeros((max(D, 1), n, W), dtype=np.uint64)
-    for a in range(D):
-        ms = list(p.block_mask[a])
-        if p.grasp_block is not None:
-            ms = [x | y for x, y in zip(ms, p.grasp_block[a], strict=True)]
-        block[a] = _rows(ms, W)
+    block = _blocking(p, W)
     allowed_start, allowed_dirs = _ragged(p.allowed)
     names = sorted({t for c in p.tool_candidates for t in c})
     index = {t: k for k, t in enumerate(names)}
