@@ -40,7 +40,7 @@ import heapq
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -680,11 +680,65 @@ def layered_dp(
     )
 
 
+def _polish(
+    problem: Problem, objective: Objective, out: SearchOutcome, seconds: float,
+    rng: np.random.Generator,
+) -> tuple[SearchOutcome, dict] | None:
+    """The unproven A* answer ``out`` improved by lns (:class:`.lns.LargeNeighbourhoodSearch`,
+    its own exact share off: the A* ran) in ``seconds``: the cheaper plan of the two, the larger
+    of their proven bounds (both bound the same optimum) and ``optimal`` only where the bound
+    meets the cost. None when too little time is left for lns to search, or lns finds nothing."""
+    from .base import finish_reserve, searches_in
+    from .lns import LargeNeighbourhoodSearch
+
+    t0 = time.perf_counter()
+    seconds -= finish_reserve(problem)  # this function's and solve's evaluations
+    if not searches_in(problem, "lns", seconds):
+        return None
+    try:
+        r = LargeNeighbourhoodSearch(exact_share=0.0).solve(
+            problem, objective, Budget(time_s=seconds), rng
+        )
+    except PlanningError:
+        return None
+    if r.sequence is None or not r.evaluation.feasible:
+        return None
+    const = objective.constant(problem)
+    ev = r.evaluation
+    info = {"lns_cost": ev.cost, "lns_s": round(time.perf_counter() - t0, 3)}
+    if out.sequence is not None:
+        info["astar_cost"] = out.cost + const
+    lb = out.lower_bound
+    if r.lower_bound is not None and math.isfinite(r.lower_bound):
+        lb = max(lb, r.lower_bound - const)
+    why = f"A* {out.message or 'stopped'} at polish_at of the budget, then lns {info['lns_s']:g} s"
+    elapsed = out.elapsed_s + time.perf_counter() - t0
+    if out.sequence is not None:
+        a_cost = evaluate(problem, objective, out.sequence, out.directions, out.tools).cost
+        if a_cost <= ev.cost + EPS:  # lns found nothing better: the A*'s plan as it was
+            lb = min(lb, out.cost)
+            info["kept"] = "astar"
+            return replace(out, lower_bound=lb, optimal=lb >= out.cost - EPS, elapsed_s=elapsed,
+                           message=why), info
+    cost = ev.cost - const
+    lb = min(lb, cost)
+    info["kept"] = "lns"
+    polished = SearchOutcome(
+        list(ev.sequence), list(ev.directions), list(ev.tools), cost, lb >= cost - EPS, lb,
+        out.expanded, out.generated, elapsed, why,
+    )
+    return polished, info
+
+
 METHODS = ("astar", "dp", "cpsat")
 ENGINES = ("auto", "compiled", "python")
 #: share of a time budget the search may use; the final dives (A*) or the bound
 #: over the last layer (DP) and the evaluation use the rest, so a run ends within it
 SEARCH_SHARE = 0.9
+#: share of a time budget the A* gets before lns polishes its unproven plan (``polish``):
+#: beyond the A*'s reach its bound hardly moves (random_product(60, seed=1), 10 s: bound 8.0
+#: at 3 s, 6 s and 10 s) while lns's windows and restarts keep improving the plan
+POLISH_AT = 0.6
 
 
 @register("exact")
@@ -702,6 +756,10 @@ class ExactPlanner(Planner):
         "final_dives": 20,
         "workers": 2,  # method=cpsat: CP-SAT search workers (at most 2)
         "engine": "auto",  # method=astar: "compiled" (numba, planner/compiled.py), "python" or "auto"
+        # method=astar under a time budget: when the A* has not proven the optimum by polish_at
+        # of the budget, lns (planner/lns.py) improves the plan for the rest; false: the A* alone
+        "polish": True,
+        "polish_at": POLISH_AT,
     }
 
     def solve(
@@ -727,6 +785,7 @@ class ExactPlanner(Planner):
             from .cpsat import plan_cpsat
 
             return plan_cpsat(problem, objective, budget, rng, dict(self.params))
+        polish_info: dict | None = None
         if method == "dp":
             out = layered_dp(
                 problem,
@@ -736,15 +795,32 @@ class ExactPlanner(Planner):
                 bool(self.params["dominance"]),
             )
         else:
+            polish = self.params["polish"]
+            if not isinstance(polish, bool):
+                raise OptionError(f"exact: polish must be true or false, got {polish!r}")
+            at = self.params["polish_at"]
+            if isinstance(at, bool) or not isinstance(at, (int, float)) or not 0 < at <= 1:
+                raise OptionError(f"exact: polish_at must be a share of the budget in (0, 1], got {at!r}")
+            # the levels term is not windowed by lns (it would hand back its start plan)
+            polishing = polish and b.time_s is not None and at < 1 and not objective.uses_levels()
+            t0 = time.perf_counter()
+            a_budget = b
+            if polishing:
+                a_budget = Budget(time_s=at * b.time_s, iterations=b.iterations,
+                                  evaluations=b.evaluations, max_states=b.max_states)
             out = astar(
                 problem,
                 objective,
-                b,
+                a_budget,
                 int(self.params["dive_nodes"]),
                 bool(self.params["dominance"]),
                 int(self.params["final_dives"]),
                 str(self.params["engine"]),
             )
+            if polishing and not out.optimal and (out.sequence is not None or out.message):
+                got = _polish(problem, objective, out, b.time_s - (time.perf_counter() - t0), rng)
+                if got is not None:
+                    out, polish_info = got
         if out.sequence is None:
             if out.message:
                 raise PlanningError(
@@ -782,5 +858,6 @@ class ExactPlanner(Planner):
                 "method": method,
                 "states_expanded": out.expanded,
                 "states_generated": out.generated,
+                **({"polish": polish_info} if polish_info is not None else {}),
             },
         )
