@@ -27,7 +27,10 @@ pruned (branch and bound). States dominated by a cheaper state of the same
 placed set (cheaper by more than one direction and one tool change, and one
 merge when the direction or merge context differs) are dropped. Under a state or time budget the search stops with the best
 sequence known, the smallest bound on the open list as a proven lower bound,
-and the gap between them.
+and the gap between them. :class:`ExactPlanner` (parameter ``polish``, on by default) gives
+the A* only ``polish_at`` of a time budget; when it has not proven the optimum by then, lns
+(:mod:`.lns`) improves the plan for the rest, and the answer is the cheaper plan with the
+larger of the two proven bounds (a state budget alone: the A* as before).
 
 The A* main loop and the dives run compiled where :mod:`.compiled` covers the problem
 (parameter ``engine``): the same states in the same order, so the same answer; the
@@ -746,7 +749,8 @@ class ExactPlanner(Planner):
     """A* / branch and bound: proven optimum, or best found with lower bound and gap."""
 
     description = (
-        "A* with a consistent bound and branch and bound over placed sets (proves optimality)"
+        "A* with a consistent bound and branch and bound over placed sets (proves optimality);"
+        " under a time budget, lns polishes a plan it has not proven by polish_at of it"
     )
     defaults = {
         "method": "astar",

@@ -47,6 +47,10 @@ def test_polish_false_gives_the_a_star_answer(product60):
     assert r.evaluation.cost == pytest.approx(alone.cost)
     assert r.lower_bound == pytest.approx(alone.lower_bound)
     assert r.optimal is False and "polish" not in r.extra and "lns" not in r.message
+    # a state budget alone: the A* as before, no polish
+    states = solve(p, o, "exact", Budget(max_states=20_000))
+    assert "polish" not in states.extra and states.optimal is False
+    assert states.sequence == astar(p, o, Budget(max_states=20_000)).sequence
     with pytest.raises(OptionError, match="polish must be true or false"):
         solve(p, o, "exact", Budget(time_s=1.0), params={"polish": "yes"})
     with pytest.raises(OptionError, match="polish_at"):
