@@ -352,15 +352,28 @@ def write_json(target: str | Path, data: Any) -> None:
         tmp.write_text(dumps_json(data) + "\n", encoding="utf-8")
 
 
+class _NotJSON(ValueError):
+    """Python's JSON reader met NaN, Infinity or -Infinity (which JSON does not have)."""
+
+
+def _no_constant(name: str) -> Any:
+    raise _NotJSON(name)
+
+
 def read_json(path: str | Path) -> Any:
-    """Read JSON, raising :class:`asmplan.errors.ModelError` naming the file on failure."""
+    """Read JSON, raising :class:`asmplan.errors.ModelError` naming the file on failure.
+
+    NaN and Infinity are refused: they are not JSON (Python's reader takes them, its writer
+    here does not), and a value read in must be one the tool can write back out."""
     from .errors import ModelError
 
     path = Path(path)
     if not path.exists():
         raise ModelError(path, "file not found")
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"), parse_constant=_no_constant)
+    except _NotJSON as err:
+        raise ModelError(path, f"{err.args[0]} is not a JSON number (JSON has no NaN or infinity)") from None
     except UnicodeDecodeError:
         raise ModelError(path, "not a text (JSON) file") from None
     except json.JSONDecodeError as err:

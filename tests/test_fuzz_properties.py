@@ -12,7 +12,7 @@ from asmplan.errors import InputError
 from asmplan.geometry.sidecar import read_sidecar
 from asmplan.model import Model
 from asmplan.plan import Plan
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 SETTINGS = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -73,6 +73,9 @@ def test_model_file_with_any_field_replaced(tmp_path, path, value):
 
 @SETTINGS
 @given(path=st.sampled_from(PLAN_PATHS), value=values)
+# found by this test: a plan whose objective held {"": Infinity} (Python's JSON reader takes
+# it) was read, then could not be written back ("Out of range float values")
+@example(path=("objective",), value={"": math.inf})
 def test_plan_file_with_any_field_replaced(tmp_path, path, value):
     f = tmp_path / "plan.json"
     f.write_text(json.dumps(_replace(PLAN, path, value)))
