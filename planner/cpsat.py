@@ -301,7 +301,7 @@ def plan_cpsat(
     """The exact planner's ``method=cpsat``: CP-SAT under ``budget.time_s`` (``time_s``
     seconds without one), started from the constructive plan (``hint``), with
     ``workers`` (at most 2) search workers; the plan states the proven bound and gap."""
-    from .greedy import disassemble, is_monotone
+    from .greedy import disassemble
     from .relax import lower_bound
 
     t0 = time.perf_counter()
@@ -317,9 +317,7 @@ def plan_cpsat(
         # on a monotone problem the greedy never gets stuck: past its share it goes on unranked
         # (hurried) rather than giving up, so a large model still has its plan (at 1,500 parts
         # and 2 s it had none: "no feasible sequence found within the budget")
-        mono = is_monotone(problem)
-        g = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000,
-                        None if mono else t0 + 0.1 * total, hurry_at=t0 + 0.1 * total if mono else None)
+        g = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, t0 + 0.1 * total, finish=True)
         hint = g.sequence
         if hint is not None and cp.rule is None:
             # a better start models fewer segments

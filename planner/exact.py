@@ -214,13 +214,10 @@ def _greedy_incumbent(
     blocked problems where the greedy needs no backtracking."""
     if cp.rule is not None:  # the levels term's merge context is not in the greedy's path
         return best_cost, best_path
-    from .greedy import disassemble, is_monotone
+    from .greedy import disassemble
 
-    hurry = None
-    if is_monotone(problem):
-        # at most n removals, no turning back: always worth finishing (unranked after the deadline)
-        hurry, deadline = deadline, None
-    out = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, deadline, hurry_at=hurry)
+    # monotone: always worth finishing (unranked after the deadline)
+    out = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, deadline, finish=True)
     if out.sequence is None:
         return best_cost, best_path
     ev = evaluate(problem, objective, out.sequence)

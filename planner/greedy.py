@@ -182,6 +182,7 @@ def disassemble(
     rng: np.random.Generator | None = None,
     jitter: np.random.Generator | None = None,
     hurry_at: float | None = None,
+    finish: bool = False,
 ) -> GreedyOutcome:
     """Greedy disassembly with backtracking only where a predicate breaks monotony.
 
@@ -195,12 +196,18 @@ def disassemble(
     the removable parts are taken in index order, unranked (any removable part keeps the
     rest feasible there), so that the sequence is finished in about a dictionary update a
     step: how an 8,000-part model still gets its plan within the time budget.
+
+    ``finish``: on a monotone problem (at most n removals, never a turn back) the sequence
+    is always finished: ``deadline`` no longer cuts the search short but is when to hurry
+    (unless ``hurry_at`` says when); on other problems both apply as given.
     """
     n = problem.n
     if n == 0:
         return GreedyOutcome([], 0, 0, True, True)
     t = _Tables(problem)
     mono = is_monotone(problem)
+    if finish and mono:
+        hurry_at, deadline = (deadline if hurry_at is None else hurry_at), None
     if tools is None:
         names: dict[str, int] = {}
         tools = []
@@ -395,12 +402,12 @@ class GreedyPlanner(Planner):
         mn = int(self.params["max_nodes"]) or None
         end = deadline
         hurry = None
-        if deadline is not None and is_monotone(problem):
-            # no turning back: finish every time, unranked once HURRY_SHARE of the budget is gone,
-            # the answer's evaluation (which no deadline stops) kept out of it
+        if deadline is not None:
+            # on a monotone problem: finish every time, unranked once HURRY_SHARE of the budget
+            # is gone, the answer's evaluation (which no deadline stops) kept out of it
             own = max(budget.time_s - EVAL_S_PER_PART * problem.n, 0.0)
-            hurry, deadline = t0 + HURRY_SHARE * own, None
-        out = disassemble(problem, max(cd, 0.0), max(ct, 0.0), mn, deadline, hurry_at=hurry)
+            hurry = t0 + HURRY_SHARE * own
+        out = disassemble(problem, max(cd, 0.0), max(ct, 0.0), mn, deadline, hurry_at=hurry, finish=True)
         if out.sequence is None:
             if out.complete:
                 from .diagnosis import diagnose

@@ -329,7 +329,7 @@ def greedy_sequence(run: Run, deadline: float | None = None) -> list[int] | None
     Weighted to keep the objective's direction and tool in hand; bounded by
     ``deadline``, else by the run's time budget.
     """
-    from .greedy import disassemble, is_monotone
+    from .greedy import disassemble
 
     o = run.objective
     w = o.weights
@@ -337,11 +337,8 @@ def greedy_sequence(run: Run, deadline: float | None = None) -> list[int] | None
     ct = float(w["tool_changes"]) + float(w["time"]) * o.tool_change_s
     if deadline is None:
         deadline = run.deadline
-    hurry = None
-    if is_monotone(run.problem):
-        # at most n removals, never a turn back: always worth finishing (unranked once late)
-        hurry, deadline = deadline, None
-    out = disassemble(run.problem, max(cd, 0.0), max(ct, 0.0), FINAL_SEARCH_NODES, deadline, hurry_at=hurry)
+    # monotone: always worth finishing (unranked once late)
+    out = disassemble(run.problem, max(cd, 0.0), max(ct, 0.0), FINAL_SEARCH_NODES, deadline, finish=True)
     return out.sequence
 
 

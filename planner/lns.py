@@ -363,7 +363,7 @@ class LargeNeighbourhoodSearch(Planner):
         self, problem: Problem, objective: Objective, budget: Budget, rng: np.random.Generator
     ) -> Result:
         from .exact import astar
-        from .greedy import disassemble, is_monotone
+        from .greedy import disassemble
         from .relax import lower_bound
 
         t0 = time.perf_counter()
@@ -375,9 +375,9 @@ class LargeNeighbourhoodSearch(Planner):
         start = None
         extra: dict = {}
         first_s = None
-        mono = is_monotone(problem)  # then the greedy always finishes: unranked past half the budget
-        g = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, None if mono else end,
-                        hurry_at=t0 + 0.5 * total if mono else None)
+        # on a monotone problem the greedy always finishes: unranked past half the budget
+        g = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, end,
+                        hurry_at=t0 + 0.5 * total, finish=True)
         if g.sequence is not None:
             start = g.sequence
             first_s = time.perf_counter() - t0
