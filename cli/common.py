@@ -31,27 +31,14 @@ def table(rows: list[list[Any]], header: list[str]) -> str:
     return "\n".join(lines)
 
 
-class Seconds(click.ParamType):
-    """A time in seconds: a finite number > 0 (``nan``, ``inf``, 0 and negatives are refused)."""
+class FiniteNumber(click.ParamType):
+    """A finite number above 0 (``strict``) or at least 0, of ``unit`` when given: ``nan``,
+    ``inf`` and what is below the limit are refused."""
 
-    name = "seconds"
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
-        import math
-
-        try:
-            out = float(value)
-        except (TypeError, ValueError):
-            self.fail(f"{value!r} is not a number of seconds", param, ctx)
-        if not math.isfinite(out) or out <= 0:
-            self.fail(f"{value!r} must be a finite number of seconds > 0", param, ctx)
-        return out
-
-
-class NonNegative(click.ParamType):
-    """A finite number >= 0 (seconds per tool change and the like)."""
-
-    name = "number"
+    def __init__(self, name: str, unit: str | None = None, strict: bool = True) -> None:
+        self.name = name
+        self.what = "number" + (f" of {unit}" if unit else "")
+        self.strict = strict
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
         import math
@@ -59,14 +46,14 @@ class NonNegative(click.ParamType):
         try:
             out = float(value)
         except (TypeError, ValueError):
-            self.fail(f"{value!r} is not a number", param, ctx)
-        if not math.isfinite(out) or out < 0:
-            self.fail(f"{value!r} must be a finite number >= 0", param, ctx)
+            self.fail(f"{value!r} is not a {self.what}", param, ctx)
+        if not math.isfinite(out) or (out <= 0 if self.strict else out < 0):
+            self.fail(f"{value!r} must be a finite {self.what} {'>' if self.strict else '>='} 0", param, ctx)
         return out
 
 
-SECONDS = Seconds()
-NON_NEGATIVE = NonNegative()
+SECONDS = FiniteNumber("seconds", "seconds")  # a time: 0 and negatives refused
+NON_NEGATIVE = FiniteNumber("number", strict=False)  # seconds per tool change and the like
 SEED = click.IntRange(0, 2**32 - 1)  # what numpy's generators take
 COUNT = click.IntRange(1)
 

@@ -9,29 +9,16 @@ from typing import Any
 
 import click
 
+from .common import FiniteNumber
+
 REFS_HELP = ("Untrusted input: refuse a file whose USD sublayers/references/payloads, glTF buffer or "
              "image URIs or OBJ mtllib point outside its folder or to a URL.")
 MEMORY_HELP = "Untrusted input: end with an error past this much memory (GB; data segment, RLIMIT_DATA)."
 
 
-class Gigabytes(click.ParamType):
-    name = "GB"
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
-        import math
-
-        try:
-            out = float(value)
-        except (TypeError, ValueError):
-            self.fail(f"{value!r} is not a number of GB", param, ctx)
-        if not math.isfinite(out) or out <= 0:
-            self.fail(f"{value!r} must be a finite number of GB > 0", param, ctx)
-        return out
-
-
 def options(f: Callable) -> Callable:
     """Add the two options (parameters ``no_external_references``, ``max_memory``)."""
-    f = click.option("--max-memory", type=Gigabytes(), default=None, help=MEMORY_HELP)(f)
+    f = click.option("--max-memory", type=FiniteNumber("GB", "GB"), default=None, help=MEMORY_HELP)(f)
     return click.option("--no-external-references", is_flag=True, help=REFS_HELP)(f)
 
 
