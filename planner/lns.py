@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import InfeasibleError, PlanningError
 from .base import Budget, Planner, Result, register, relative_gap
 from .bounds import Compiled, compile_problem
-from .objective import Objective, evaluate
+from .objective import Evaluation, Objective, evaluate
 from .problem import Problem
 
 EPS = 1e-9
@@ -419,13 +419,18 @@ class LargeNeighbourhoodSearch(Planner):
         fits = problem.n * fewest <= max(int(p["cpsat_split_cells"]), int(p["cpsat_max_cells"]))
         use_cp = cshare > 0 and fits and _cpsat_models(problem, objective, cp)
         how: dict = {}
+
+        def windowed(seq: list[int], until: float) -> tuple[list[int], Evaluation]:
+            """``seq`` with its windows re-optimised until ``until``, and its evaluation."""
+            nonlocal windows
+            seq, w = improve(problem, objective, seq, until, int(p["window"]), int(p["max_window"]), cp)
+            windows += w
+            return seq, evaluate(problem, objective, seq)
+
         if cp.rule is None:
             now = time.perf_counter()
             first_end = now + (0.2 if use_cp else 1.0) * (end - now)
-            start, windows = improve(
-                problem, objective, start, first_end, int(p["window"]), int(p["max_window"]), cp
-            )
-            ev = evaluate(problem, objective, start)
+            start, ev = windowed(start, first_end)
             if use_cp and ev.cost > lb + 1e-9:
                 from .cpsat import split_bound
 
@@ -442,9 +447,7 @@ class LargeNeighbourhoodSearch(Planner):
                 s2 = _annealed(problem, objective, float(p["sa_share"]) * total, end, rng)
                 if s2 is not None:
                     polish = min(end, time.perf_counter() + 0.1 * total)
-                    s2, w2 = improve(problem, objective, s2, polish, int(p["window"]), int(p["max_window"]), cp)
-                    windows += w2
-                    ev2 = evaluate(problem, objective, s2)
+                    s2, ev2 = windowed(s2, polish)
                     extra["sa_cost"] = ev2.cost
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = s2, ev2
@@ -453,10 +456,7 @@ class LargeNeighbourhoodSearch(Planner):
                 # 27 in 3 s; after SA it found nothing SA had not, so anneal_share is 0 by default)
                 a_end = min(end - 0.05, time.perf_counter() + float(p["anneal_share"]) * total)
                 s2 = anneal(problem, objective, start, a_end, rng)
-                s2, w2 = improve(problem, objective, s2, min(end, time.perf_counter() + 0.05 * total),
-                                 int(p["window"]), int(p["max_window"]), cp)
-                windows += w2
-                ev2 = evaluate(problem, objective, s2)
+                s2, ev2 = windowed(s2, min(end, time.perf_counter() + 0.05 * total))
                 extra["anneal_cost"] = ev2.cost
                 if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                     start, ev = s2, ev2
@@ -494,12 +494,8 @@ class LargeNeighbourhoodSearch(Planner):
                     if g2.sequence is None:
                         break
                     s2 = g2.sequence
-                s2, w2 = improve(
-                    problem, objective, s2, end, int(p["window"]), int(p["max_window"]), cp
-                )
-                windows += w2
+                s2, ev2 = windowed(s2, end)
                 restarts += 1
-                ev2 = evaluate(problem, objective, s2)
                 if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                     start, ev = s2, ev2
         gap = None
