@@ -380,8 +380,11 @@ def _plan_once(model: Model, options: RunOptions, stages: _Stages, warnings: lis
             # the greedy answer costs the plan's fixed evaluation and write, 0.3-0.5 s at 8,000
             # parts, and says nothing new)
             fit = list(heuristics[k:])
-            while fit and plans and not all(searches_in(problem, h, left / len(fit)) for h in fit):
-                fit.remove([h for h in fit if not searches_in(problem, h, left / len(fit))][-1])
+            while fit and plans:
+                short = [h for h in fit if not searches_in(problem, h, left / len(fit))]
+                if not short:
+                    break
+                fit.remove(short[-1])
             if plans and name not in fit:
                 skipped.append(name)
                 continue
