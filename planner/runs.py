@@ -1,0 +1,409 @@
+"""Run search: plans built one run at a time, exact on monotone problems with change costs.
+
+Under the change-count objectives a sequence's cost depends only on its runs:
+maximal stretches of steps with one direction and one tool (a label ``(a, b)``);
+each boundary costs a direction change, a tool change or both. Read backwards
+(disassembly, DESIGN.md; seed 002 s. 3.1) on a monotone problem
+(:func:`.greedy.is_monotone`: removing a part only makes the others easier to
+remove), a run's label once chosen, removing every part that can come out along
+``a`` with tool ``b``, one after another until none can (the label's *closure*),
+is never worse than removing fewer:
+
+    Let a feasible disassembly have runs ``R1 .. Rm`` with labels ``L1 .. Lm``.
+    Closing ``L1 .. Lk`` in turn removes at least ``R1 .. Rk``: if a part of
+    ``R(k+1)`` stayed, the first such part ``r`` (in the sequence's order) had, when
+    the sequence removed it, at least the parts the closure leaves (everything the
+    sequence removed before it is gone) around it, so it could come out along the
+    label's direction then and can now. So the closures of the same labels remove
+    everything, with no more changes (a label whose closure is empty is skipped,
+    which by the triangle inequality of the change costs never costs more).
+
+So the optimum is the cheapest string of labels whose closures remove every part:
+a shortest path over states ``(remaining parts, label in hand)`` with at most one
+transition per label, where a part-by-part search (:mod:`.exact`) has one per part
+and direction and many more states. :func:`search` runs it as A* (exact, with the
+smallest open bound as a proven lower bound when the budget ends) and
+:func:`beam` as a beam search (the best ``width`` states per run, scored by cost
+plus the plan's cost per remaining part): plans far better than part-by-part
+greedy and local search at 100-500 parts, in a fraction of their time.
+
+It applies (:func:`applies`) when the problem is monotone and every cost that
+depends on the order is a direction or tool change with a non-negative price: no
+set-up times, tool-dependent times, stability credits, auxiliary resources or
+levels. A part with no tool keeps the tool in hand (any label's tool serves it);
+with a zero direction-change cost the runs are of tools alone and a part may come
+out along any direction it can (likewise with a zero tool-change cost).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bounds import Compiled, compile_problem
+from .greedy import is_monotone
+from .objective import Objective, evaluate
+from .problem import Problem, bits
+
+
+def applies(problem: Problem, objective: Objective, cp: Compiled | None = None) -> str | None:
+    """None when run search is exact for ``objective`` on ``problem``; else why not."""
+    if not is_monotone(problem):
+        return "a predicate breaks monotony (liaison, support, OR groups, resources or consecutive rules)"
+    cp = cp or compile_problem(problem, objective)
+    if cp.rule is not None or cp.wl:
+        return "the levels term depends on the order of parts"
+    if cp.uses_setup:
+        return "set-up times depend on the previous part"
+    if cp.ws and problem.support_value is not None and problem.support_value.any():
+        return "the stability term depends on the placed set"
+    if cp.wr and problem.aux:
+        return "the auxiliary-resource term depends on the placed set"
+    if any(x for row in cp.tool_extra for x in row):
+        return "a part's time depends on the tool it is fastened with"
+    if cp.cd < 0 or cp.ct < 0:
+        return "a change has a negative cost"
+    if any(not problem.allowed[i] for i in range(problem.n)):
+        return "a part has no direction it may take"
+    return None
+
+
+class Tables:
+    """Per-part masks of the disassembly under each label group.
+
+    ``groups[g]``: the directions of direction group ``g`` (one each, or all of them when
+    direction changes cost nothing); ``need[g][i]``: per direction of the group allowed to
+    ``i``, the parts that must be gone before ``i`` can come out along it (its blockers
+    along it, the parts that need ``i`` before them, the parts in its fastening tool's way).
+    ``tools[b]``: the parts tool group ``b`` serves.
+    """
+
+    def __init__(self, problem: Problem, cp: Compiled):
+        n = problem.n
+        self.n = n
+        self.base = problem.base
+        self.cd = max(cp.cd, 0.0)
+        self.ct = max(cp.ct, 0.0)
+        succ = [0] * n
+        for i, m in enumerate(problem.pred_mask):
+            for j in bits(m):
+                succ[j] |= 1 << i
+        tb = problem.tool_block_mask
+        D = len(problem.direction_names)
+        per_dir: list[list[int | None]] = [[None] * n for _ in range(D)]
+        for i in range(n):
+            other = succ[i] | (tb[i] if tb is not None else 0)
+            for bit, m in cp.dir_opts[i]:
+                per_dir[bit.bit_length() - 1][i] = (m | other) & ~(1 << i)
+        self.groups = [[a] for a in range(D)] if self.cd > 0 else [list(range(D))]
+        self.group_dirs = [g[0] if len(g) == 1 else -1 for g in self.groups]
+        self.need: list[list[tuple[int, ...]]] = []
+        self.cand_dir: list[int] = []
+        for g in self.groups:
+            rows = []
+            cm = 0
+            for i in range(n):
+                opts = tuple(per_dir[a][i] for a in g if per_dir[a][i] is not None)
+                rows.append(opts)
+                if opts:
+                    cm |= 1 << i
+            self.need.append(rows)
+            self.cand_dir.append(cm)
+        T = len(cp.tool_names)
+        toolless = sum(1 << i for i in range(n) if cp.tools[i] == [-1])
+        if self.ct > 0 and T > 0:
+            self.tools = [toolless | sum(1 << i for i in range(n) if b in cp.tools[i]) for b in range(T)]
+            self.tool_names = list(cp.tool_names)
+        else:
+            self.tools = [(1 << n) - 1]
+            self.tool_names = [None]
+        # dep[j]: parts whose removal may wait on j
+        dep = [0] * n
+        for rows in self.need:
+            for i, opts in enumerate(rows):
+                for m in opts:
+                    for j in bits(m):
+                        dep[j] |= 1 << i
+        self.dep = dep
+        self.can_start = [problem.can_start(i) for i in range(n)]
+        self._families(problem, cp, per_dir)
+
+    def _families(self, problem: Problem, cp: Compiled, per_dir: list[list[int | None]]) -> None:
+        """The bound's data: per part the directions it may ever come out along (never one its
+        predecessors, which stay until it is out, block) and its tools, fewest first."""
+        n = self.n
+        anc = list(problem.pred_mask)
+        for _ in range(n):  # the transitive predecessors (few rounds: the closure is shallow)
+            new = [m for m in anc]
+            for i in range(n):
+                for j in bits(anc[i]):
+                    new[i] |= anc[j]
+            if new == anc:
+                break
+            anc = new
+        if self.base is not None:
+            anc = [m | (1 << self.base if i != self.base else 0) for i, m in enumerate(anc)]
+        self.ever_dir = [0] * n
+        for i in range(n):
+            for a, row in enumerate(per_dir):
+                if row[i] is not None and not (row[i] & anc[i] & ~(1 << i)):
+                    self.ever_dir[i] |= 1 << a
+        self.dir_order = sorted(range(n), key=lambda i: self.ever_dir[i].bit_count())
+        self.tool_mask = [sum(1 << b for b in range(len(self.tools)) if self.tools[b] >> i & 1) for i in range(n)]
+        full_t = (1 << len(self.tools)) - 1
+        self.tool_order = sorted((i for i in range(n) if self.tool_mask[i] != full_t),
+                                 key=lambda i: self.tool_mask[i].bit_count())
+
+    def closure(self, rem: int, g: int, b: int, order: list[int] | None = None, start: int | None = None) -> int:
+        """What remains after removing, along group ``g`` with tool ``b``, every part that can
+        come out, one after another; the parts in ``order`` as removed. ``start``: the parts
+        to try first (default: every candidate; the others are tried when a removal frees them)."""
+        cand = self.cand_dir[g] & self.tools[b] & rem
+        need = self.need[g]
+        base = self.base
+        work = cand if start is None else cand & start
+        while work:
+            low = work & -work
+            work ^= low
+            if not rem & low:
+                continue
+            i = low.bit_length() - 1
+            rest = rem ^ low
+            if not rest:
+                if not self.can_start[i]:
+                    continue
+            elif i == base:
+                continue
+            else:
+                for m in need[i]:
+                    if not m & rest:
+                        break
+                else:
+                    continue
+            rem = rest
+            cand ^= low
+            if order is not None:
+                order.append(i)
+            work |= self.dep[i] & cand
+            if base is not None and rem == 1 << base:
+                work |= cand & rem
+        return rem
+
+    def change(self, g0: int, b0: int, g: int, b: int) -> float:
+        if g0 < 0:
+            return 0.0
+        return (self.cd if g != g0 else 0.0) + (self.ct if b != b0 else 0.0)
+
+    def h(self, rem: int, g: int, b: int) -> float:
+        """A lower bound on the changes still to come: families of remaining parts whose
+        possible directions (tools) are pairwise disjoint each need one (less the one in hand)."""
+        v = 0.0
+        if self.cd > 0:
+            k = u = 0
+            for i in self.dir_order:
+                if rem >> i & 1:
+                    m = self.ever_dir[i]
+                    if not m & u:
+                        u |= m
+                        k += 1
+            if k:
+                d = self.group_dirs[g] if g >= 0 else -1
+                v += self.cd * (k - 1 if d < 0 or u >> d & 1 else k)
+        if self.ct > 0 and len(self.tools) > 1:
+            k = u = 0
+            for i in self.tool_order:
+                if rem >> i & 1:
+                    m = self.tool_mask[i]
+                    if not m & u:
+                        u |= m
+                        k += 1
+            if k:
+                v += self.ct * (k - 1 if b < 0 or u >> b & 1 else k)
+        return v
+
+    def _removable(self, g: int, i: int, rem: int) -> bool:
+        rest = rem & ~(1 << i)
+        if not rest:
+            return self.can_start[i]
+        if i == self.base:
+            return False
+        for m in self.need[g][i]:
+            if not m & rest:
+                return True
+        return False
+
+    def free(self, rem: int, prev: tuple[int, ...] | None = None, gone: int = 0) -> tuple[int, ...]:
+        """Per direction group, the remaining parts that can come out along it now: from
+        scratch, or from ``prev`` (those of a state that had ``gone`` too; monotony: a part
+        free there is free here, and only a part waiting on one of ``gone`` may newly be)."""
+        out = []
+        if prev is None:
+            check = [self.cand_dir[g] & rem for g in range(len(self.groups))]
+        else:
+            dep = 0
+            x = gone
+            while x:
+                low = x & -x
+                x ^= low
+                dep |= self.dep[low.bit_length() - 1]
+            if self.base is not None and rem == 1 << self.base:
+                dep |= rem
+            check = [self.cand_dir[g] & rem & dep & ~prev[g] for g in range(len(self.groups))]
+        for g, x in enumerate(check):
+            f = prev[g] & rem if prev is not None else 0
+            while x:
+                low = x & -x
+                x ^= low
+                if self._removable(g, low.bit_length() - 1, rem):
+                    f |= low
+            out.append(f)
+        return tuple(out)
+
+    def labels(self, free: tuple[int, ...]):
+        """The labels ``(g, b)`` whose closure removes something (``free``: :meth:`free`)."""
+        for g, f in enumerate(free):
+            if f:
+                for b, tm in enumerate(self.tools):
+                    if tm & f:
+                        yield g, b
+
+
+@dataclass
+class RunOutcome:
+    """A run search's plan (assembly order) and what it proved."""
+
+    sequence: list[int] | None
+    cost: float  # the changes' cost of the plan (inf: none found)
+    lower_bound: float  # on the changes' cost (-inf: nothing proven)
+    optimal: bool
+    states: int
+    complete: bool  # the search ran to its end (not cut short)
+    elapsed_s: float
+
+
+def _unwind(node) -> list[int]:
+    runs = []
+    while node is not None:
+        order, node = node
+        runs.append(order)
+    seq = [i for order in reversed(runs) for i in order]
+    return seq[::-1]  # removal order reversed: the assembly order
+
+
+def beam(problem: Problem, objective: Objective, width: int, deadline: float,
+         cp: Compiled | None = None, tables: Tables | None = None, upper: float = math.inf,
+         rng: np.random.Generator | None = None, rate: float | None = None) -> RunOutcome:
+    """Beam search over runs: per run the ``width`` best states (cost plus the cost per part
+    of the best plan known times the parts left; ``rng`` breaks ties at random), every label
+    from each. Returns the cheapest complete plan below ``upper`` (None when none, or out of
+    time before one)."""
+    t0 = time.perf_counter()
+    cp = cp or compile_problem(problem, objective)
+    tb = tables or Tables(problem, cp)
+    n = problem.n
+    best_cost, best_node = math.inf, None
+    if rate is None:
+        rate = upper / n if math.isfinite(upper) else 0.3
+    # state (remaining, group, tool) -> (cost, path node, the parent's free sets, parts gone since)
+    layer: dict[tuple[int, int, int], tuple] = {(problem.full, -1, -1): (0.0, None, None, 0)}
+    states = 0
+    complete = True
+    while layer:
+        nxt: dict[tuple[int, int, int], tuple] = {}
+        for (rem, g0, b0), (cost, node, pfree, gone) in layer.items():
+            states += 1
+            free = tb.free(rem, pfree, gone)
+            for g, b in tb.labels(free):
+                if g == g0 and b == b0:
+                    continue
+                c2 = cost + tb.change(g0, b0, g, b)
+                if c2 >= min(best_cost, upper):
+                    continue
+                order: list[int] = []
+                r2 = tb.closure(rem, g, b, order, free[g])
+                if not r2:
+                    best_cost, best_node = c2, (tuple(order), node)
+                    continue
+                key = (r2, g, b)
+                old = nxt.get(key)
+                if old is None or c2 < old[0]:
+                    nxt[key] = (c2, (tuple(order), node), free, rem & ~r2)
+        if time.perf_counter() > deadline:
+            complete = False
+            break
+        lam = rate
+        items = list(nxt.items())
+        if len(items) > width:
+            noise = rng.random(len(items)) * 1e-6 if rng is not None else np.zeros(len(items))
+            score = [v[0] + lam * k[0].bit_count() + e for (k, v), e in zip(items, noise, strict=True)]
+            keep = np.argpartition(np.asarray(score), width - 1)[:width]
+            items = [items[int(k)] for k in keep]
+        layer = dict(items)
+    seq = _unwind(best_node) if best_node is not None else None
+    return RunOutcome(seq, best_cost, -math.inf, False, states, complete, time.perf_counter() - t0)
+
+
+def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled | None = None,
+           tables: Tables | None = None, upper: float = math.inf, incumbent: list[int] | None = None,
+           max_states: int = 2_000_000) -> RunOutcome:
+    """A* over runs (exact on the problems :func:`applies` accepts): the cheapest string of
+    labels whose closures remove everything. ``upper`` (the changes' cost of
+    ``incumbent``, when given) prunes; when the search ends with no cheaper plan, the
+    incumbent is optimal. Cut short by ``deadline`` or ``max_states``, the smallest
+    open bound is a proven lower bound on the changes' cost."""
+    t0 = time.perf_counter()
+    cp = cp or compile_problem(problem, objective)
+    tb = tables or Tables(problem, cp)
+    full = problem.full
+    best: dict[tuple[int, int, int], float] = {(full, -1, -1): 0.0}
+    heap = [(tb.h(full, -1, -1), 0.0, 0, full, -1, -1, None, None, 0)]
+    tie = 0
+    states = 0
+    ub, ub_node = upper, None
+    while heap:
+        f, cost, _, rem, g0, b0, node, pfree, gone = heap[0]
+        if f >= ub - 1e-9:
+            break  # nothing open can beat the plan in hand
+        if states >= max_states or time.perf_counter() > deadline:
+            lb = min(f, ub)
+            seq = _unwind(ub_node) if ub_node is not None else incumbent
+            return RunOutcome(seq, ub, lb, lb >= ub - 1e-9, states, False, time.perf_counter() - t0)
+        heapq.heappop(heap)
+        if best.get((rem, g0, b0), math.inf) < cost - 1e-12:
+            continue
+        states += 1
+        free = tb.free(rem, pfree, gone)
+        for g, b in tb.labels(free):
+            if g == g0 and b == b0:
+                continue
+            c2 = cost + tb.change(g0, b0, g, b)
+            if c2 >= ub - 1e-9:
+                continue
+            order: list[int] = []
+            r2 = tb.closure(rem, g, b, order, free[g])
+            if not r2:
+                ub, ub_node = c2, (tuple(order), node)
+                continue
+            key = (r2, g, b)
+            if best.get(key, math.inf) <= c2 + 1e-12:
+                continue
+            f2 = c2 + tb.h(r2, g, b)
+            if f2 >= ub - 1e-9:
+                continue
+            best[key] = c2
+            tie += 1
+            heapq.heappush(heap, (f2, c2, -tie, r2, g, b, (tuple(order), node), free, rem & ~r2))
+    seq = _unwind(ub_node) if ub_node is not None else incumbent
+    if seq is None:  # no plan at all: the problem has no feasible sequence
+        return RunOutcome(None, math.inf, math.inf, False, states, True, time.perf_counter() - t0)
+    return RunOutcome(seq, ub, ub, True, states, True, time.perf_counter() - t0)
+
+
+def changes_cost(problem: Problem, objective: Objective, sequence: list[int], cp: Compiled | None = None) -> float:
+    """The part of a sequence's cost that runs change: its cost less what no order changes."""
+    cp = cp or compile_problem(problem, objective)
+    return evaluate(problem, objective, sequence).cost - objective.constant(problem) - sum(cp.own)
