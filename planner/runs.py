@@ -277,7 +277,7 @@ class RunOutcome:
     """A run search's plan (assembly order) and what it proved."""
 
     sequence: list[int] | None
-    cost: float  # the changes' cost of the plan (inf: none found)
+    cost: float  # the changes' cost of the plan, as evaluated (inf: none found)
     lower_bound: float  # on the changes' cost (-inf: nothing proven)
     optimal: bool
     states: int
@@ -296,10 +296,12 @@ def _unwind(node) -> list[int]:
 
 def beam(problem: Problem, objective: Objective, width: int, deadline: float,
          cp: Compiled | None = None, tables: Tables | None = None, upper: float = math.inf,
-         rng: np.random.Generator | None = None, rate: float | None = None) -> RunOutcome:
-    """Beam search over runs: per run the ``width`` best states (cost plus the cost per part
-    of the best plan known times the parts left; ``rng`` breaks ties at random), every label
-    from each. Returns the cheapest complete plan below ``upper`` (None when none, or out of
+         rng: np.random.Generator | None = None, rate: float | None = None,
+         noise: float = 0.0) -> RunOutcome:
+    """Beam search over runs: per run the ``width`` best states (cost plus ``rate``, the cost
+    per part of the best plan known, times the parts left; ``rng`` breaks ties at random, and
+    with ``noise`` adds a uniform jitter of up to that many cost units: other beams), every
+    label from each. Returns the cheapest complete plan below ``upper`` (None when none, or out of
     time before one)."""
     t0 = time.perf_counter()
     cp = cp or compile_problem(problem, objective)
@@ -338,12 +340,14 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
         lam = rate
         items = list(nxt.items())
         if len(items) > width:
-            noise = rng.random(len(items)) * 1e-6 if rng is not None else np.zeros(len(items))
-            score = [v[0] + lam * k[0].bit_count() + e for (k, v), e in zip(items, noise, strict=True)]
+            jitter = rng.random(len(items)) * max(noise, 1e-6) if rng is not None else np.zeros(len(items))
+            score = [v[0] + lam * k[0].bit_count() + e for (k, v), e in zip(items, jitter, strict=True)]
             keep = np.argpartition(np.asarray(score), width - 1)[:width]
             items = [items[int(k)] for k in keep]
         layer = dict(items)
     seq = _unwind(best_node) if best_node is not None else None
+    if seq is not None:  # the order may cost less than its runs' labels say (other directions, tools)
+        best_cost = min(best_cost, changes_cost(problem, objective, seq, cp))
     return RunOutcome(seq, best_cost, -math.inf, False, states, complete, time.perf_counter() - t0)
 
 
@@ -360,6 +364,8 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
     tb = tables or Tables(problem, cp)
     full = problem.full
     best: dict[tuple[int, int, int], float] = {(full, -1, -1): 0.0}
+    seen: dict[int, list] = {}  # remaining set -> [least cost, per group, per tool]
+    cdt = tb.cd + tb.ct
     heap = [(tb.h(full, -1, -1), 0.0, 0, full, -1, -1, None, None, 0)]
     tie = 0
     states = 0
@@ -391,10 +397,21 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
             key = (r2, g, b)
             if best.get(key, math.inf) <= c2 + 1e-12:
                 continue
+            # dominance: a state of the same remaining set, cheaper by at least the changes
+            # that separate the two labels, can copy any continuation of this one for no more
+            dom = seen.get(r2)
+            if dom is not None and (c2 >= dom[0] + cdt - 1e-9 or c2 >= dom[1].get(g, math.inf) + tb.ct - 1e-9
+                                    or c2 >= dom[2].get(b, math.inf) + tb.cd - 1e-9):
+                continue
             f2 = c2 + tb.h(r2, g, b)
             if f2 >= ub - 1e-9:
                 continue
             best[key] = c2
+            if dom is None:
+                seen[r2] = dom = [c2, {}, {}]
+            dom[0] = min(dom[0], c2)
+            dom[1][g] = min(dom[1].get(g, math.inf), c2)
+            dom[2][b] = min(dom[2].get(b, math.inf), c2)
             tie += 1
             heapq.heappush(heap, (f2, c2, -tie, r2, g, b, (tuple(order), node), free, rem & ~r2))
     seq = _unwind(ub_node) if ub_node is not None else incumbent
@@ -407,3 +424,33 @@ def changes_cost(problem: Problem, objective: Objective, sequence: list[int], cp
     """The part of a sequence's cost that runs change: its cost less what no order changes."""
     cp = cp or compile_problem(problem, objective)
     return evaluate(problem, objective, sequence).cost - objective.constant(problem) - sum(cp.own)
+
+
+def widening(problem: Problem, objective: Objective, deadline: float, cp: Compiled | None = None,
+             upper: float = math.inf, rng: np.random.Generator | None = None,
+             first: int = 8, most: int = 1 << 16) -> tuple[RunOutcome | None, int]:
+    """Beams of doubling width (from ``first``) while the next one is expected to end by
+    ``deadline`` (a beam's time grows with its width: the last one's times 2.2); each scores
+    states by the best plan's cost per part so far. Returns the cheapest plan's outcome
+    (None: none below ``upper``) and the widest width run."""
+    cp = cp or compile_problem(problem, objective)
+    tb = Tables(problem, cp)
+    best: RunOutcome | None = None
+    w, widest = first, 0
+    bound = upper
+    while w <= most:
+        t = time.perf_counter()
+        if t >= deadline:
+            break
+        out = beam(problem, objective, w, deadline, cp, tb, upper=bound, rng=rng,
+                   rate=(bound / problem.n) if math.isfinite(bound) else None)
+        if not out.complete:
+            break
+        widest = w
+        if out.sequence is not None and out.cost < bound:
+            best, bound = out, out.cost
+        took = time.perf_counter() - t
+        if time.perf_counter() + 2.2 * took > deadline:
+            break
+        w *= 2
+    return best, widest
