@@ -730,6 +730,38 @@ def _polish(
     return polished, info
 
 
+def _better(out: SearchOutcome, other: SearchOutcome, elapsed: float) -> SearchOutcome:
+    """The cheaper plan of two searches of one problem, with the larger of their proven bounds."""
+    lb = max(out.lower_bound, other.lower_bound)
+    best = other if other.sequence is not None and (out.sequence is None or other.cost < out.cost - EPS) else out
+    lb = min(lb, best.cost)
+    msg = "; then ".join(m for m in (other.message, out.message) if m)
+    return replace(best, lower_bound=lb, optimal=lb >= best.cost - EPS, elapsed_s=elapsed, message=msg,
+                   expanded=out.expanded + other.expanded, generated=out.generated + other.generated)
+
+
+def _by_runs(problem: Problem, objective: Objective, deadline: float, max_states: int) -> SearchOutcome | None:
+    """The run search (:mod:`.runs`: exact on monotone problems with change costs) until
+    ``deadline``: a beam's plan, then A* over runs from it. None where it does not apply or
+    finds no plan (an infeasible problem is left to the A*, whose diagnosis says why)."""
+    from .runs import Tables, applies, search, widening
+
+    t0 = time.perf_counter()
+    cp = compile_problem(problem, objective)
+    if applies(problem, objective, cp) is not None:
+        return None
+    b, _ = widening(problem, objective, min(deadline, t0 + 0.2 * (deadline - t0)), cp, most=256)
+    s = search(problem, objective, deadline, cp, Tables(problem, cp), upper=b.cost if b else math.inf,
+               incumbent=b.sequence if b else None, max_states=max_states)
+    if s.sequence is None:
+        return None
+    own = sum(cp.own)
+    ev = evaluate(problem, objective, s.sequence)
+    msg = "" if s.optimal else f"run search stopped after {s.states} states"
+    return SearchOutcome(list(s.sequence), list(ev.directions), list(ev.tools), s.cost + own, s.optimal,
+                         s.lower_bound + own, s.states, s.states, time.perf_counter() - t0, msg)
+
+
 METHODS = ("astar", "dp", "cpsat")
 ENGINES = ("auto", "compiled", "python")
 #: share of a time budget the search may use; the final dives (A*) or the bound
@@ -761,6 +793,14 @@ class ExactPlanner(Planner):
         # of the budget, lns (planner/lns.py) improves the plan for the rest; false: the A* alone
         "polish": True,
         "polish_at": POLISH_AT,
+        # method=astar, where the run search is exact (runs.py: monotone problems, change costs):
+        # it runs first, for runs_at of a time budget (without one: runs_s seconds), at most
+        # runs_states states; proven, it is the answer, else the A* runs on with the rest and
+        # the better plan and bound are kept
+        "runs": True,
+        "runs_at": 0.4,
+        "runs_s": 5.0,
+        "runs_states": 500_000,
     }
 
     def solve(
@@ -787,6 +827,7 @@ class ExactPlanner(Planner):
 
             return plan_cpsat(problem, objective, budget, rng, dict(self.params))
         polish_info: dict | None = None
+        runs_info: dict | None = None
         if method == "dp":
             out = layered_dp(
                 problem,
@@ -805,23 +846,42 @@ class ExactPlanner(Planner):
             # the levels term is not windowed by lns (it would hand back its start plan)
             polishing = polish and b.time_s is not None and at < 1 and not objective.uses_levels()
             t0 = time.perf_counter()
+            first = None
+            if self.params["runs"]:
+                rat = float(self.params["runs_at"])
+                until = t0 + (rat * b.time_s if b.time_s is not None else float(self.params["runs_s"]))
+                first = _by_runs(problem, objective, until,
+                                 min(b.max_states, int(self.params["runs_states"])))
+                if first is not None:
+                    runs_info = {"cost": first.cost + objective.constant(problem), "states": first.expanded,
+                                 "s": round(first.elapsed_s, 3), "proven": first.optimal,
+                                 "kept": True}
+                if b.time_s is not None:
+                    b = replace(b, time_s=max(b.time_s - (time.perf_counter() - t0), 0.0))
             a_budget = b
             if polishing:
                 a_budget = Budget(time_s=at * b.time_s, iterations=b.iterations,
                                   evaluations=b.evaluations, max_states=b.max_states)
-            out = astar(
-                problem,
-                objective,
-                a_budget,
-                int(self.params["dive_nodes"]),
-                bool(self.params["dominance"]),
-                int(self.params["final_dives"]),
-                str(self.params["engine"]),
-            )
-            if polishing and not out.optimal and (out.sequence is not None or out.message):
-                got = _polish(problem, objective, out, b.time_s - (time.perf_counter() - t0), rng)
-                if got is not None:
-                    out, polish_info = got
+            if first is not None and first.optimal:
+                out = first
+            else:
+                t1 = time.perf_counter()
+                out = astar(
+                    problem,
+                    objective,
+                    a_budget,
+                    int(self.params["dive_nodes"]),
+                    bool(self.params["dominance"]),
+                    int(self.params["final_dives"]),
+                    str(self.params["engine"]),
+                )
+                if polishing and not out.optimal and (out.sequence is not None or out.message):
+                    got = _polish(problem, objective, out, b.time_s - (time.perf_counter() - t1), rng)
+                    if got is not None:
+                        out, polish_info = got
+                if first is not None:
+                    out = _better(out, first, time.perf_counter() - t0)
+                    runs_info["kept"] = out.sequence == first.sequence
         if out.sequence is None:
             if out.message:
                 raise PlanningError(
@@ -860,5 +920,6 @@ class ExactPlanner(Planner):
                 "states_expanded": out.expanded,
                 "states_generated": out.generated,
                 **({"polish": polish_info} if polish_info is not None else {}),
+                **({"runs": runs_info} if runs_info is not None else {}),
             },
         )

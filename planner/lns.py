@@ -357,6 +357,7 @@ class LargeNeighbourhoodSearch(Planner):
         "sa_max_n": 80,  # ... on problems of at most this many parts
         "anneal_share": 0.0,  # share of the budget for lns's own annealing from the best plan (0: off)
         "anneal_max_n": 100,  # ... on problems of at most this many parts (then in the restarts)
+        "runs_share": 0.35,  # share of the budget for beams over runs (runs.py; monotone problems, change costs)
     }
 
     def solve(
@@ -427,6 +428,24 @@ class LargeNeighbourhoodSearch(Planner):
             windows += w
             return seq, evaluate(problem, objective, seq)
 
+        rshare = float(p["runs_share"])
+        beams = 0
+        if rshare > 0 and ev.cost > lb + 1e-9:
+            from .runs import applies, widening
+
+            if applies(problem, objective, cp) is None:
+                # plans a run at a time: far better starts than the greedy's at 100-500 parts
+                r0 = time.perf_counter()
+                const_all = const + sum(cp.own)
+                got, width = widening(problem, objective, min(end, r0 + rshare * total), cp,
+                                      ev.cost - const_all + 1e-9, rng)
+                extra["runs"] = {"width": width, "s": round(time.perf_counter() - r0, 3),
+                                 "cost": got.cost + const_all if got is not None else None}
+                if got is not None:
+                    ev2 = evaluate(problem, objective, got.sequence)
+                    if ev2.feasible and ev2.cost < ev.cost - 1e-9:
+                        start, ev = got.sequence, ev2
+                beams = width  # the restarts are beams of this width with jittered scores
         if cp.rule is None:
             now = time.perf_counter()
             first_end = now + (0.2 if use_cp else 1.0) * (end - now)
@@ -489,6 +508,15 @@ class LargeNeighbourhoodSearch(Planner):
                 if restarts % 2 and problem.n <= int(p["anneal_max_n"]) and float(p["anneal_share"]) > 0:
                     # every other restart anneals from the best plan instead
                     s2 = anneal(problem, objective, start, min(end, time.perf_counter() + 0.15 * total), rng)
+                elif beams and restarts % 2 == 0:
+                    # every other restart a beam over runs, its scores jittered by up to 1 change
+                    from .runs import beam
+
+                    got = beam(problem, objective, beams, end, cp, upper=math.inf, rng=rng,
+                               rate=(ev.cost - const - sum(cp.own)) / problem.n, noise=min(cp.cd, cp.ct) or 1.0)
+                    if got.sequence is None:
+                        break
+                    s2 = got.sequence
                 else:
                     g2 = disassemble(problem, max(cp.cd, 0.0), max(cp.ct, 0.0), 200_000, end, jitter=rng)
                     if g2.sequence is None:

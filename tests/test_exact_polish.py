@@ -6,6 +6,8 @@ so the polish always runs, and its time budget stays short.
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from asmplan.errors import OptionError
 from asmplan.model import Model
@@ -26,7 +28,8 @@ def test_polish_beats_the_a_star_incumbent_and_the_greedy(product60):
     assert not alone.optimal
     incumbent = evaluate(p, o, alone.sequence, alone.directions, alone.tools).cost
     greedy = solve(p, o, "greedy").evaluation.cost
-    r = solve(p, o, "exact", budget, seed=0)
+    # (the run search off: the A* then lns; test_exact_runs_first_then_a_star_keeps_the_better_of_both)
+    r = solve(p, o, "exact", budget, seed=0, params={"runs": False})
     assert p.is_feasible(r.sequence) and r.evaluation.feasible
     assert r.evaluation.cost <= incumbent + 1e-9 and r.evaluation.cost <= greedy + 1e-9
     # lns's windows do better than the A*'s dives here (42 before)
@@ -42,13 +45,14 @@ def test_polish_beats_the_a_star_incumbent_and_the_greedy(product60):
 def test_polish_false_gives_the_a_star_answer(product60):
     p, o = product60, Objective()
     alone = astar(p, o, Budget(time_s=2.0, max_states=20_000))
-    r = solve(p, o, "exact", Budget(time_s=2.0, max_states=20_000), params={"polish": False})
+    # (the run search off: this is the A*'s own answer; tests/test_planner_runs.py has the run search's)
+    r = solve(p, o, "exact", Budget(time_s=2.0, max_states=20_000), params={"polish": False, "runs": False})
     assert r.sequence == alone.sequence
     assert r.evaluation.cost == pytest.approx(alone.cost)
     assert r.lower_bound == pytest.approx(alone.lower_bound)
     assert r.optimal is False and "polish" not in r.extra and "lns" not in r.message
     # a state budget alone: the A* as before, no polish
-    states = solve(p, o, "exact", Budget(max_states=20_000))
+    states = solve(p, o, "exact", Budget(max_states=20_000), params={"runs": False})
     assert "polish" not in states.extra and states.optimal is False
     assert states.sequence == astar(p, o, Budget(max_states=20_000)).sequence
     with pytest.raises(OptionError, match="polish must be true or false"):
@@ -79,3 +83,21 @@ def test_a_proven_small_model_is_unchanged(samples_dir):
     assert old.optimal is True and new.optimal is True and "polish" not in new.extra
     assert new.sequence == old.sequence and new.evaluation.cost == old.evaluation.cost == 6.0
     assert new.lower_bound == old.lower_bound and new.message == old.message
+
+
+def test_exact_runs_first_then_a_star_keeps_the_better_of_both(product60):
+    """Where the run search applies it runs first (runs_at of the budget); unproven, the A* and
+    its polish run on, and the answer is the cheaper plan with the larger bound."""
+    p, o = product60, Objective()
+    budget = Budget(time_s=3.0, max_states=20_000)
+    r = solve(p, o, "exact", budget, seed=0)
+    runs = r.extra["runs"]
+    assert runs["proven"] is False and 0 < runs["states"] <= 20_000  # the state budget caps it too
+    assert p.is_feasible(r.sequence) and r.evaluation.feasible
+    # the plan is the cheaper of the run search's and the A* + lns's (the latter on a tie)
+    others = min(r.extra["polish"]["lns_cost"], r.extra["polish"]["astar_cost"])
+    assert r.evaluation.cost == min(runs["cost"], others)
+    assert runs["kept"] is (runs["cost"] < others)
+    assert r.extra["polish"]["astar_cost"] == 42 and runs["cost"] < 42  # the A*'s incumbent, the greedy's
+    assert re.match(r"run search stopped after \d+ states; then A\*", r.message) and "then lns" in r.message
+    assert 0 < r.lower_bound <= r.evaluation.cost and r.optimal is False

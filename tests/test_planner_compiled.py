@@ -180,7 +180,7 @@ def test_without_numba_the_planner_gives_the_same_plan(how):
         + "from asmplan.planner import Objective, Problem, solve, compiled\n"
         "from asmplan.planner.synthetic import random_model\n"
         "p = Problem.from_model(random_model(30, seed=1))\n"
-        "r = solve(p, Objective(), 'exact', params={'engine': 'compiled'})\n"
+        "r = solve(p, Objective(), 'exact', params={'engine': 'compiled', 'runs': False})\n"
         "print(json.dumps([compiled.kernels() is None, compiled.why_not(), r.sequence, r.evaluation.cost, r.optimal]))\n"
     )
     env = None
