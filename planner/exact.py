@@ -801,6 +801,7 @@ class ExactPlanner(Planner):
         "runs_at": 0.4,
         "runs_s": 5.0,
         "runs_states": 500_000,
+        "runs_max_n": 300,  # ... on problems of at most this many parts (beyond, lns's beams in the polish)
     }
 
     def solve(
@@ -847,7 +848,7 @@ class ExactPlanner(Planner):
             polishing = polish and b.time_s is not None and at < 1 and not objective.uses_levels()
             t0 = time.perf_counter()
             first = None
-            if self.params["runs"]:
+            if self.params["runs"] and problem.n <= int(self.params["runs_max_n"]):
                 rat = float(self.params["runs_at"])
                 until = t0 + (rat * b.time_s if b.time_s is not None else float(self.params["runs_s"]))
                 first = _by_runs(problem, objective, until,

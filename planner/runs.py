@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bounds import Compiled, compile_problem
+from .bounds import Compiled, ancestors, compile_problem
 from .greedy import is_monotone
 from .objective import Objective, evaluate
 from .problem import Problem, bits
@@ -136,15 +136,9 @@ class Tables:
         """The bound's data: per part the directions it may ever come out along (never one its
         predecessors, which stay until it is out, block) and its tools, fewest first."""
         n = self.n
-        anc = list(problem.pred_mask)
-        for _ in range(n):  # the transitive predecessors (few rounds: the closure is shallow)
-            new = [m for m in anc]
-            for i in range(n):
-                for j in bits(anc[i]):
-                    new[i] |= anc[j]
-            if new == anc:
-                break
-            anc = new
+        got = ancestors(list(problem.pred_mask))
+        # (a precedence cycle: no plan at all; the direct predecessors keep the bound valid)
+        anc = got[1] if got is not None else list(problem.pred_mask)
         if self.base is not None:
             anc = [m | (1 << self.base if i != self.base else 0) for i, m in enumerate(anc)]
         self.ever_dir = [0] * n
