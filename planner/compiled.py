@@ -84,6 +84,32 @@ def kernels():
     return K
 
 
+_run_mod = None
+_run_tried = False
+
+
+def run_kernels():
+    """The run search's kernel module (:mod:`._run_kernels`), or None where :func:`kernels`
+    is None or it fails to compile (the Python run search runs)."""
+    global _run_mod, _run_tried
+    if _run_tried:
+        return _run_mod
+    _run_tried = True
+    if kernels() is None:
+        return None
+    try:
+        from . import _run_kernels as R
+        from .runs import _selfcheck as run_selfcheck
+
+        run_selfcheck(R)
+    except Exception as err:  # noqa: BLE001 - the Python run search runs
+        log.warning("compiled run search unavailable (%s); the Python one runs",
+                    f"{type(err).__name__}: {err}".splitlines()[0][:200])
+        return None
+    _run_mod = R
+    return R
+
+
 def why_not() -> str:
     """Why :func:`kernels` returned None ("" when it did not, or was not asked yet)."""
     return _why_not
@@ -91,8 +117,9 @@ def why_not() -> str:
 
 def reset() -> None:
     """Forget :func:`kernels`' answer (tests switch ``ASMPLAN_COMPILED``)."""
-    global _kernels_mod, _tried, _why_not
+    global _kernels_mod, _tried, _why_not, _run_mod, _run_tried
     _kernels_mod, _tried, _why_not = None, False, ""
+    _run_mod, _run_tried = None, False
 
 
 def unsupported(problem: Problem, cp: Compiled) -> str:
@@ -502,6 +529,8 @@ def warm() -> float:
     t0 = time.perf_counter()
     if kernels() is None:
         raise SystemExit(f"compiled A*: unavailable ({why_not()})")
+    if run_kernels() is None:
+        raise SystemExit("compiled run search: unavailable (see the warning above)")
     return time.perf_counter() - t0
 
 

@@ -740,7 +740,8 @@ def _better(out: SearchOutcome, other: SearchOutcome, elapsed: float) -> SearchO
                    expanded=out.expanded + other.expanded, generated=out.generated + other.generated)
 
 
-def _by_runs(problem: Problem, objective: Objective, deadline: float, max_states: int) -> SearchOutcome | None:
+def _by_runs(problem: Problem, objective: Objective, deadline: float, max_states: int,
+             engine: str = "auto") -> SearchOutcome | None:
     """The run search (:mod:`.runs`: exact on monotone problems with change costs) until
     ``deadline``: a beam's plan, then A* over runs from it. None where it does not apply or
     finds no plan (an infeasible problem is left to the A*, whose diagnosis says why)."""
@@ -752,7 +753,7 @@ def _by_runs(problem: Problem, objective: Objective, deadline: float, max_states
         return None
     b, _ = widening(problem, objective, min(deadline, t0 + 0.2 * (deadline - t0)), cp, most=256)
     s = search(problem, objective, deadline, cp, Tables(problem, cp), upper=b.cost if b else math.inf,
-               incumbent=b.sequence if b else None, max_states=max_states)
+               incumbent=b.sequence if b else None, max_states=max_states, engine=engine)
     if s.sequence is None:
         return None
     own = sum(cp.own)
@@ -852,7 +853,7 @@ class ExactPlanner(Planner):
                 rat = float(self.params["runs_at"])
                 until = t0 + (rat * b.time_s if b.time_s is not None else float(self.params["runs_s"]))
                 first = _by_runs(problem, objective, until,
-                                 min(b.max_states, int(self.params["runs_states"])))
+                                 min(b.max_states, int(self.params["runs_states"])), str(self.params["engine"]))
                 if first is not None:
                     runs_info = {"cost": first.cost + objective.constant(problem), "states": first.expanded,
                                  "s": round(first.elapsed_s, 3), "proven": first.optimal,

@@ -347,15 +347,148 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
 
 def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled | None = None,
            tables: Tables | None = None, upper: float = math.inf, incumbent: list[int] | None = None,
-           max_states: int = 2_000_000) -> RunOutcome:
+           max_states: int = 2_000_000, engine: str = "auto") -> RunOutcome:
     """A* over runs (exact on the problems :func:`applies` accepts): the cheapest string of
     labels whose closures remove everything. ``upper`` (the changes' cost of
     ``incumbent``, when given) prunes; when the search ends with no cheaper plan, the
     incumbent is optimal. Cut short by ``deadline`` or ``max_states``, the smallest
-    open bound is a proven lower bound on the changes' cost."""
-    t0 = time.perf_counter()
+    open bound is a proven lower bound on the changes' cost.
+
+    ``engine``: "python" (this loop, the reference), "compiled" (:mod:`._run_kernels`, numba;
+    Python where it is unavailable) or "auto": Python for :data:`.compiled.AUTO_SWITCH_S`
+    (numba's start costs about a second: most searches that end sooner never pay it), then,
+    unfinished, the compiled search from the start with the plan found as the bound to beat."""
+    from . import compiled
+
     cp = cp or compile_problem(problem, objective)
     tb = tables or Tables(problem, cp)
+    if engine == "compiled" and compiled.run_kernels() is not None:
+        return _search_compiled(problem, tb, deadline, upper, incumbent, max_states)
+    if engine != "auto":
+        return _search_python(problem, objective, deadline, cp, tb, upper, incumbent, max_states)
+    t0 = time.perf_counter()
+    switch = t0 + compiled.AUTO_SWITCH_S
+    out = _search_python(problem, objective, min(deadline, switch), cp, tb, upper, incumbent, max_states)
+    if out.complete or out.states >= max_states or time.perf_counter() >= deadline - 0.05:
+        return out
+    R = compiled.run_kernels()
+    if R is None or time.perf_counter() >= deadline - 0.05:
+        return _search_python(problem, objective, deadline, cp, tb, out.cost, out.sequence, max_states)
+    got = _search_compiled(problem, tb, deadline, out.cost, out.sequence, max_states)
+    lb = max(got.lower_bound, out.lower_bound)
+    return RunOutcome(got.sequence, got.cost, min(lb, got.cost), got.optimal or lb >= got.cost - 1e-9,
+                      out.states + got.states, got.complete, time.perf_counter() - t0)
+
+
+def _words(mask: int, W: int) -> np.ndarray:
+    return np.array([(mask >> (64 * w)) & 0xFFFFFFFFFFFFFFFF for w in range(W)], dtype=np.uint64)
+
+
+def kernel_tables(tb: Tables) -> tuple:
+    """The arrays :func:`._run_kernels.search_run` takes, from the Python tables."""
+    n = tb.n
+    W = max(1, (n + 63) // 64)
+    G = len(tb.groups)
+    rows: list[int] = []
+    opt_start = [0]
+    for g in range(G):
+        for i in range(n):
+            rows.extend(tb.need[g][i])
+            opt_start.append(len(rows))
+    NR = np.array([_words(m, W) for m in rows], dtype=np.uint64).reshape(len(rows), W)
+    CD = np.array([_words(m, W) for m in tb.cand_dir], dtype=np.uint64).reshape(G, W)
+    TM = np.array([_words(m, W) for m in tb.tools], dtype=np.uint64).reshape(len(tb.tools), W)
+    HD = (np.array(tb.ever_dir, dtype=np.int64), np.array(tb.dir_order, dtype=np.int64),
+          np.array(tb.tool_mask, dtype=np.int64), np.array(tb.tool_order, dtype=np.int64),
+          np.array(tb.group_dirs, dtype=np.int64))
+    DEP = np.array([_words(m, W) for m in tb.dep], dtype=np.uint64).reshape(n, W)
+    return (NR, np.array(opt_start, dtype=np.int64), CD, TM, DEP, np.array(tb.can_start, dtype=np.bool_),
+            -1 if tb.base is None else int(tb.base), n, HD, float(tb.cd), float(tb.ct), W)
+
+
+def _search_compiled(problem: Problem, tb: Tables, deadline: float, upper: float,
+                     incumbent: list[int] | None, max_states: int, R=None) -> RunOutcome:
+    if R is None:
+        from . import compiled
+
+        R = compiled.run_kernels()
+    t0 = time.perf_counter()
+    NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct, W = kernel_tables(tb)
+    cap = 1 << 14
+    keys = np.zeros((cap, W + 1), dtype=np.uint64)
+    cost = np.zeros(cap)
+    parent = np.full(cap, -1, dtype=np.int64)
+    label = np.full(cap, -1, dtype=np.int64)
+    slots = np.full(2 * cap, -1, dtype=np.int64)
+    hf, hc = np.zeros(cap), np.zeros(cap)
+    hn, hi = np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64)
+    full = _words(problem.full, W)
+    keys[0, :W] = full
+    R.rehash(slots, keys, 1)
+    h0 = R.h(*HD, cd, ct, TM.shape[0], full, -1, -1)
+    hf[0], hc[0], hn[0], hi[0] = h0, 0.0, 0, 0
+    ctr = np.array([1, 1, 0, 0, -1, 0], dtype=np.int64)
+    fl = np.array([upper, h0])
+    while True:
+        R.search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
+                     keys, cost, parent, label, slots, hf, hc, hn, hi, ctr, fl, 4096, max_states)
+        status = int(ctr[5])
+        if status == R.GROW:
+            grow = 2 * keys.shape[0]
+            keys = np.concatenate([keys, np.zeros_like(keys)])
+            cost = np.concatenate([cost, np.zeros_like(cost)])
+            parent = np.concatenate([parent, np.full_like(parent, -1)])
+            label = np.concatenate([label, np.full_like(label, -1)])
+            hf, hc = np.concatenate([hf, np.zeros_like(hf)]), np.concatenate([hc, np.zeros_like(hc)])
+            hn, hi = np.concatenate([hn, np.zeros_like(hn)]), np.concatenate([hi, np.zeros_like(hi)])
+            slots = np.full(2 * grow, -1, dtype=np.int64)
+            R.rehash(slots, keys, int(ctr[0]))
+            continue
+        if status == R.RUNNING and time.perf_counter() < deadline:
+            continue
+        break
+    ub = float(fl[0])
+    seq = incumbent
+    if ctr[4] >= 0:  # the plan's labels, read back from the state's parents, closed again here
+        labels = []
+        k = int(ctr[4])
+        while k > 0:
+            labels.append(int(label[k]))
+            k = int(parent[k])
+        rem = problem.full
+        order: list[int] = []
+        NT = len(tb.tools)
+        for lab in reversed(labels):
+            rem = tb.closure(rem, lab // NT, lab % NT, order)
+        assert rem == 0, "the compiled run search's plan does not remove every part"
+        seq = order[::-1]
+    states = int(ctr[2])
+    if status == R.PROVEN:
+        if seq is None:
+            return RunOutcome(None, math.inf, math.inf, False, states, True, time.perf_counter() - t0)
+        return RunOutcome(seq, ub, ub, True, states, True, time.perf_counter() - t0)
+    lb = min(float(hf[0]) if ctr[1] > 0 else ub, ub)
+    return RunOutcome(seq, ub, lb, lb >= ub - 1e-9, states, False, time.perf_counter() - t0)
+
+
+def _selfcheck(R) -> None:
+    """The compiled run search on a tiny problem: three parts stacked along -z, two tools."""
+    from ..model import Model, PartInfo, ToolChoice
+
+    m = Model(parts=[PartInfo(x) for x in "abc"], precedence=np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], bool),
+              tools={"a": [ToolChoice("g1", "gripper")], "b": [ToolChoice("g2", "gripper")],
+                     "c": [ToolChoice("g1", "gripper")]})
+    p = Problem.from_model(m)
+    obj = Objective()
+    cp = compile_problem(p, obj)
+    out = _search_compiled(p, Tables(p, cp), time.perf_counter() + 60, math.inf, None, 1000, R)
+    if not out.optimal or out.sequence != [0, 1, 2] or out.cost != 2.0:
+        raise RuntimeError(f"compiled run search self-check failed: {out}")
+
+
+def _search_python(problem: Problem, objective: Objective, deadline: float, cp: Compiled,
+                   tb: Tables, upper: float, incumbent: list[int] | None, max_states: int) -> RunOutcome:
+    t0 = time.perf_counter()
     full = problem.full
     best: dict[tuple[int, int, int], float] = {(full, -1, -1): 0.0}
     seen: dict[int, list] = {}  # remaining set -> [least cost, per group, per tool]

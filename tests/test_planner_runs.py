@@ -148,3 +148,45 @@ def test_beam_at_product_size_beats_the_greedy_plan_by_far():
     assert evaluate(p, obj, out.sequence).cost == pytest.approx(out.cost)
     # greedy 131, width 16: 113, width 128: 97 (measured)
     assert out.cost < narrow.cost < greedy and out.cost < 0.8 * greedy
+
+
+def _run_kernels():
+    from asmplan.planner import compiled
+
+    R = compiled.run_kernels()
+    if R is None:
+        pytest.skip(f"numba kernels unavailable: {compiled.why_not()}")
+    return R
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(monotone_models(), st.sampled_from(range(len(OBJECTIVES))))
+def test_compiled_run_search_finds_the_python_ones_optimum(p, k):
+    _run_kernels()
+    obj = OBJECTIVES[k]
+    cp = compile_problem(p, obj)
+    py = search(p, obj, time.perf_counter() + 60, cp, engine="python")
+    co = search(p, obj, time.perf_counter() + 60, cp, engine="compiled")
+    assert co.complete and co.optimal == py.optimal
+    assert co.cost == pytest.approx(py.cost) and co.lower_bound == pytest.approx(py.lower_bound)
+    if py.sequence is None:
+        assert co.sequence is None
+    else:
+        assert p.is_feasible(co.sequence) and changes_cost(p, obj, co.sequence, cp) == pytest.approx(co.cost)
+
+
+@pytest.mark.parametrize("n", [25, 30])
+def test_compiled_run_search_proves_the_products_optimum(n):
+    _run_kernels()
+    p = Problem.from_model(random_product(n, seed=1))
+    obj = Objective()
+    cp = compile_problem(p, obj)
+    py = search(p, obj, time.perf_counter() + 60, cp, engine="python")
+    co = search(p, obj, time.perf_counter() + 60, cp, engine="compiled")
+    assert py.optimal and co.optimal and co.cost == py.cost == 10  # both 10 (measured)
+    assert p.is_feasible(co.sequence) and evaluate(p, obj, co.sequence).cost == 10
+    # the dominance between labels (Python only) prunes a few states more
+    assert 0 < py.states <= co.states
+    # cut short, the compiled search's bound stays below the optimum
+    cut = search(p, obj, time.perf_counter() + 60, cp, max_states=200, engine="compiled")
+    assert not cut.complete and cut.lower_bound <= 10 <= cut.cost
