@@ -682,16 +682,17 @@ def layered_dp(
 
 def _polish(
     problem: Problem, objective: Objective, out: SearchOutcome, seconds: float,
-    rng: np.random.Generator,
+    rng: np.random.Generator, who: str = "A*",
 ) -> tuple[SearchOutcome, dict] | None:
-    """The unproven A* answer ``out`` improved by lns (:class:`.lns.LargeNeighbourhoodSearch`,
-    its own exact share off: the A* ran) in ``seconds``: the cheaper plan of the two, the larger
+    """The unproven answer ``out`` of the A* (or of ``who``, the run search) improved by lns
+    (:class:`.lns.LargeNeighbourhoodSearch`, its own exact share off) in ``seconds``: the cheaper plan of the two, the larger
     of their proven bounds (both bound the same optimum) and ``optimal`` only where the bound
     meets the cost. None when too little time is left for lns to search, or lns finds nothing."""
     from .base import finish_reserve, searches_in
     from .lns import LargeNeighbourhoodSearch
 
     t0 = time.perf_counter()
+    tag = "astar" if who == "A*" else "runs"  # the name of the first search's plan in the info
     seconds -= finish_reserve(problem)  # this function's and solve's evaluations
     if not searches_in(problem, "lns", seconds):
         return None
@@ -707,17 +708,17 @@ def _polish(
     ev = r.evaluation
     info = {"lns_cost": ev.cost, "lns_s": round(time.perf_counter() - t0, 3)}
     if out.sequence is not None:
-        info["astar_cost"] = out.cost + const
+        info[f"{tag}_cost"] = out.cost + const
     lb = out.lower_bound
     if r.lower_bound is not None and math.isfinite(r.lower_bound):
         lb = max(lb, r.lower_bound - const)
-    why = f"A* {out.message or 'stopped'} at polish_at of the budget, then lns {info['lns_s']:g} s"
+    why = f"{who} {out.message or 'stopped'} at polish_at of the budget, then lns {info['lns_s']:g} s"
     elapsed = out.elapsed_s + time.perf_counter() - t0
     if out.sequence is not None:
         a_cost = evaluate(problem, objective, out.sequence, out.directions, out.tools).cost
         if a_cost <= ev.cost + EPS:  # lns found nothing better: the A*'s plan as it was
             lb = min(lb, out.cost)
-            info["kept"] = "astar"
+            info["kept"] = tag
             return replace(out, lower_bound=lb, optimal=lb >= out.cost - EPS, elapsed_s=elapsed,
                            message=why), info
     cost = ev.cost - const
@@ -735,7 +736,7 @@ def _better(out: SearchOutcome, other: SearchOutcome, elapsed: float) -> SearchO
     lb = max(out.lower_bound, other.lower_bound)
     best = other if other.sequence is not None and (out.sequence is None or other.cost < out.cost - EPS) else out
     lb = min(lb, best.cost)
-    msg = "; then ".join(m for m in (other.message, out.message) if m)
+    msg = "; then ".join(m for m in (f"run search {other.message}" if other.message else "", out.message) if m)
     return replace(best, lower_bound=lb, optimal=lb >= best.cost - EPS, elapsed_s=elapsed, message=msg,
                    expanded=out.expanded + other.expanded, generated=out.generated + other.generated)
 
@@ -758,7 +759,7 @@ def _by_runs(problem: Problem, objective: Objective, deadline: float, max_states
         return None
     own = sum(cp.own)
     ev = evaluate(problem, objective, s.sequence)
-    msg = "" if s.optimal else f"run search stopped after {s.states} states"
+    msg = "" if s.optimal else f"stopped after {s.states} states"
     return SearchOutcome(list(s.sequence), list(ev.directions), list(ev.tools), s.cost + own, s.optimal,
                          s.lower_bound + own, s.states, s.states, time.perf_counter() - t0, msg)
 
@@ -850,8 +851,10 @@ class ExactPlanner(Planner):
             t0 = time.perf_counter()
             first = None
             if self.params["runs"] and problem.n <= int(self.params["runs_max_n"]):
-                rat = float(self.params["runs_at"])
-                until = t0 + (rat * b.time_s if b.time_s is not None else float(self.params["runs_s"]))
+                # under a time budget the run search takes the A*'s place (it is the stronger search
+                # where it applies): until polish_at when polishing, else the A*'s share
+                share = at if polishing else SEARCH_SHARE
+                until = t0 + (share * b.time_s if b.time_s is not None else float(self.params["runs_s"]))
                 first = _by_runs(problem, objective, until,
                                  min(b.max_states, int(self.params["runs_states"])), str(self.params["engine"]))
                 if first is not None:
@@ -864,8 +867,13 @@ class ExactPlanner(Planner):
             if polishing:
                 a_budget = Budget(time_s=at * b.time_s, iterations=b.iterations,
                                   evaluations=b.evaluations, max_states=b.max_states)
-            if first is not None and first.optimal:
+            if first is not None and (first.optimal or b.time_s is not None):
                 out = first
+                if polishing and not out.optimal:
+                    got = _polish(problem, objective, out, b.time_s, rng, "run search")
+                    if got is not None:
+                        out, polish_info = got
+                        runs_info["kept"] = polish_info["kept"] == "runs"
             else:
                 t1 = time.perf_counter()
                 out = astar(

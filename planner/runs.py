@@ -372,9 +372,12 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
     if out.complete or out.states >= max_states or time.perf_counter() >= deadline - 0.05:
         return out
     R = compiled.run_kernels()
-    if R is None or time.perf_counter() >= deadline - 0.05:
-        return _search_python(problem, objective, deadline, cp, tb, out.cost, out.sequence, max_states)
-    got = _search_compiled(problem, tb, deadline, out.cost, out.sequence, max_states)
+    if time.perf_counter() >= deadline - 0.05:  # (loading the kernels took the time left)
+        return out
+    if R is None:
+        got = _search_python(problem, objective, deadline, cp, tb, out.cost, out.sequence, max_states - out.states)
+    else:
+        got = _search_compiled(problem, tb, deadline, out.cost, out.sequence, max_states - out.states)
     lb = max(got.lower_bound, out.lower_bound)
     return RunOutcome(got.sequence, got.cost, min(lb, got.cost), got.optimal or lb >= got.cost - 1e-9,
                       out.states + got.states, got.complete, time.perf_counter() - t0)

@@ -85,19 +85,21 @@ def test_a_proven_small_model_is_unchanged(samples_dir):
     assert new.lower_bound == old.lower_bound and new.message == old.message
 
 
-def test_exact_runs_first_then_a_star_keeps_the_better_of_both(product60):
-    """Where the run search applies it runs first (runs_at of the budget); unproven, the A* and
-    its polish run on, and the answer is the cheaper plan with the larger bound."""
+def test_exact_runs_search_takes_the_a_stars_place_then_lns_polishes(product60):
+    """Where the run search applies it runs in the A*'s place (to polish_at of a time budget);
+    unproven, lns polishes its plan, and the answer is the cheaper plan with the larger bound."""
     p, o = product60, Objective()
-    budget = Budget(time_s=3.0, max_states=20_000)
-    r = solve(p, o, "exact", budget, seed=0)
-    runs = r.extra["runs"]
+    r = solve(p, o, "exact", Budget(time_s=3.0, max_states=20_000), seed=0)
+    runs, pol = r.extra["runs"], r.extra["polish"]
     assert runs["proven"] is False and 0 < runs["states"] <= 20_000  # the state budget caps it too
     assert p.is_feasible(r.sequence) and r.evaluation.feasible
-    # the plan is the cheaper of the run search's and the A* + lns's (the latter on a tie)
-    others = min(r.extra["polish"]["lns_cost"], r.extra["polish"]["astar_cost"])
-    assert r.evaluation.cost == min(runs["cost"], others)
-    assert runs["kept"] is (runs["cost"] < others)
-    assert r.extra["polish"]["astar_cost"] == 42 and runs["cost"] < 42  # the A*'s incumbent, the greedy's
-    assert re.match(r"run search stopped after \d+ states; then A\*", r.message) and "then lns" in r.message
+    assert pol["runs_cost"] == runs["cost"] < 42  # the greedy's plan (the A*'s incumbent) costs 42
+    assert r.evaluation.cost == min(runs["cost"], pol["lns_cost"])
+    assert runs["kept"] is (pol["kept"] == "runs") and pol["kept"] in ("runs", "lns")
+    assert re.match(r"run search stopped after \d+ states at polish_at of the budget, then lns", r.message)
     assert 0 < r.lower_bound <= r.evaluation.cost and r.optimal is False
+    # without a time budget: the run search for runs_s, then the A* as before, the better kept
+    q = solve(p, o, "exact", Budget(max_states=3_000), params={"runs_s": 1.0})
+    assert q.extra["runs"]["states"] <= 3_000 and "polish" not in q.extra
+    assert q.evaluation.cost == min(q.extra["runs"]["cost"], 42)
+    assert q.message.startswith("run search stopped after")
