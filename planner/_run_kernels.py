@@ -319,3 +319,90 @@ def search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
                 ctr[3] += 1
                 ctr[1] = _push(hf, hc, hn, hi, ctr[1], f2, c2, ctr[3], k)
     ctr[5] = PROVEN
+
+
+@_jit
+def beam_layer(NR, opt_start, CD, TM, DEP, can_start, base, n, cd, ct, lkeys, lcost, m_in,
+               ckeys, ccost, cparent, clabel, slots, best):
+    """One layer of :func:`.runs.beam`: every label from each of the layer's ``m_in`` states
+    (``lkeys``: remaining set and label word, ``lcost``), the children deduplicated (the
+    cheapest of each key) into ``ckeys`` / ``ccost`` / ``cparent`` (the state's index in the
+    layer) / ``clabel``; a child with nothing left is a plan: ``best`` holds [cost, parent,
+    label] of the cheapest below ``best[0]``. Returns the number of children."""
+    W = lkeys.shape[1] - 1
+    G = CD.shape[0]
+    NT = TM.shape[0]
+    free = np.zeros((G, W), dtype=np.uint64)
+    r = np.zeros(W, dtype=np.uint64)
+    work = np.zeros(W, dtype=np.uint64)
+    key = np.zeros(W + 1, dtype=np.uint64)
+    for s in range(slots.shape[0]):
+        slots[s] = -1
+    m = 0
+    for j in range(m_in):
+        rem = lkeys[j, :W]
+        lab = np.int64(lkeys[j, W]) - 1
+        g0 = lab // NT if lab >= 0 else -1
+        b0 = lab % NT if lab >= 0 else -1
+        c0 = lcost[j]
+        for g in range(G):
+            for w in range(W):
+                free[g, w] = 0
+                x = CD[g, w] & rem[w]
+                while x:
+                    low = x & (~x + np.uint64(1))
+                    x ^= low
+                    bit = 0
+                    y = low
+                    while y > np.uint64(1):
+                        y >>= np.uint64(1)
+                        bit += 1
+                    if _removable(NR, opt_start, g, n, w * 64 + bit, rem, can_start, base):
+                        free[g, w] |= low
+        for g in range(G):
+            for b in range(NT):
+                if g == g0 and b == b0:
+                    continue
+                meet = False
+                for w in range(W):
+                    if free[g, w] & TM[b, w]:
+                        meet = True
+                        break
+                if not meet:
+                    continue
+                c2 = c0
+                if g0 >= 0:
+                    if g != g0:
+                        c2 += cd
+                    if b != b0:
+                        c2 += ct
+                if c2 >= best[0]:
+                    continue
+                empty = True
+                for w in range(W):
+                    r[w] = rem[w]
+                    work[w] = free[g, w] & TM[b, w]
+                closure(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, r, work)
+                for w in range(W):
+                    key[w] = r[w]
+                    if r[w]:
+                        empty = False
+                if empty:
+                    best[0] = c2
+                    best[1] = j
+                    best[2] = g * NT + b
+                    continue
+                key[W] = np.uint64(g * NT + b + 1)
+                s, k = _find(slots, ckeys, key)
+                if k >= 0:
+                    if c2 < ccost[k]:
+                        ccost[k] = c2
+                        cparent[k] = j
+                    continue
+                ckeys[m] = key
+                ccost[m] = c2
+                cparent[m] = j
+                clabel[m] = g * NT + b
+                slots[s] = m
+                m += 1
+    return m

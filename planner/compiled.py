@@ -110,6 +110,11 @@ def run_kernels():
     return R
 
 
+def kernels_loaded() -> bool:
+    """Whether the run search's kernels are already loaded in this process (no start to pay)."""
+    return _run_mod is not None
+
+
 def why_not() -> str:
     """Why :func:`kernels` returned None ("" when it did not, or was not asked yet)."""
     return _why_not

@@ -49,6 +49,9 @@ from .greedy import is_monotone
 from .objective import Objective, evaluate
 from .problem import Problem, bits
 
+#: time to go from which :func:`widening` loads the compiled beam (numba's start, about 1 s)
+LOAD_FOR_S = 2.5
+
 
 def applies(problem: Problem, objective: Objective, cp: Compiled | None = None) -> str | None:
     """None when run search is exact for ``objective`` on ``problem``; else why not."""
@@ -291,19 +294,27 @@ def _unwind(node) -> list[int]:
 def beam(problem: Problem, objective: Objective, width: int, deadline: float,
          cp: Compiled | None = None, tables: Tables | None = None, upper: float = math.inf,
          rng: np.random.Generator | None = None, rate: float | None = None,
-         noise: float = 0.0) -> RunOutcome:
+         noise: float = 0.0, engine: str = "auto") -> RunOutcome:
     """Beam search over runs: per run the ``width`` best states (cost plus ``rate``, the cost
     per part of the best plan known, times the parts left; ``rng`` breaks ties at random, and
     with ``noise`` adds a uniform jitter of up to that many cost units: other beams), every
     label from each. Returns the cheapest complete plan below ``upper`` (None when none, or out of
-    time before one)."""
+    time before one). ``engine``: "python" (this loop), "compiled" (:mod:`._run_kernels`, one
+    call a run; the same states, ties among equal scores perhaps broken otherwise) or "auto"
+    (compiled when the kernels are loaded in this process: a beam never pays numba's start)."""
     t0 = time.perf_counter()
     cp = cp or compile_problem(problem, objective)
     tb = tables or Tables(problem, cp)
     n = problem.n
-    best_cost, best_node = math.inf, None
     if rate is None:
         rate = upper / n if math.isfinite(upper) else 0.3
+    if engine != "python":
+        from . import compiled
+
+        R = compiled.run_kernels() if engine == "compiled" or compiled.kernels_loaded() else None
+        if R is not None:
+            return _beam_compiled(problem, objective, width, deadline, cp, tb, upper, rng, rate, noise, R)
+    best_cost, best_node = math.inf, None
     # state (remaining, group, tool) -> (cost, path node, the parent's free sets, parts gone since)
     layer: dict[tuple[int, int, int], tuple] = {(problem.full, -1, -1): (0.0, None, None, 0)}
     states = 0
@@ -343,6 +354,65 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
     if seq is not None:  # the order may cost less than its runs' labels say (other directions, tools)
         best_cost = min(best_cost, changes_cost(problem, objective, seq, cp))
     return RunOutcome(seq, best_cost, -math.inf, False, states, complete, time.perf_counter() - t0)
+
+
+def _beam_compiled(problem: Problem, objective: Objective, width: int, deadline: float, cp: Compiled,
+                   tb: Tables, upper: float, rng: np.random.Generator | None, rate: float, noise: float,
+                   R) -> RunOutcome:
+    t0 = time.perf_counter()
+    NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct, W = kernel_tables(tb)
+    G, NT = CD.shape[0], TM.shape[0]
+    cap = max(1, width) * G * NT
+    lkeys = np.zeros((1, W + 1), dtype=np.uint64)
+    lkeys[0, :W] = _words(problem.full, W)
+    lcost = np.zeros(1)
+    ckeys = np.zeros((cap, W + 1), dtype=np.uint64)
+    ccost = np.zeros(cap)
+    cparent = np.zeros(cap, dtype=np.int64)
+    clabel = np.zeros(cap, dtype=np.int64)
+    slots = np.full(1 << max(4, (2 * cap - 1).bit_length()), -1, dtype=np.int64)
+    best = np.array([upper, -1.0, -1.0])
+    parents: list[np.ndarray] = []  # per layer kept: the parent's index in the layer before, the label
+    labels: list[np.ndarray] = []
+    found = None  # (layer, parent index, label) of the best plan
+    states = 0
+    complete = True
+    while lkeys.shape[0]:
+        before = best[0]
+        m = R.beam_layer(NR, opt_start, CD, TM, DEP, can_start, base, n, cd, ct, lkeys, lcost,
+                         lkeys.shape[0], ckeys, ccost, cparent, clabel, slots, best)
+        states += lkeys.shape[0]
+        if best[0] < before:
+            found = (len(parents), int(best[1]), int(best[2]))
+        if time.perf_counter() > deadline:
+            complete = False
+            break
+        if not m:
+            break
+        score = ccost[:m] + rate * np.bitwise_count(ckeys[:m, :W]).sum(axis=1)
+        if rng is not None:
+            score = score + rng.random(m) * max(noise, 1e-6)
+        keep = np.argpartition(score, width - 1)[:width] if m > width else np.arange(m)
+        parents.append(cparent[keep].copy())
+        labels.append(clabel[keep].copy())
+        lkeys = ckeys[keep].copy()
+        lcost = ccost[keep].copy()
+    if found is None:
+        return RunOutcome(None, math.inf, -math.inf, False, states, complete, time.perf_counter() - t0)
+    layer, j, lab = found
+    path = [lab]
+    while layer > 0:
+        layer -= 1
+        path.append(int(labels[layer][j]))
+        j = int(parents[layer][j])
+    rem = problem.full
+    order: list[int] = []
+    for lab in reversed(path):
+        rem = tb.closure(rem, lab // NT, lab % NT, order)
+    assert rem == 0, "the compiled beam's plan does not remove every part"
+    seq = order[::-1]
+    cost = min(float(best[0]), changes_cost(problem, objective, seq, cp))
+    return RunOutcome(seq, cost, -math.inf, False, states, complete, time.perf_counter() - t0)
 
 
 def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled | None = None,
@@ -487,6 +557,9 @@ def _selfcheck(R) -> None:
     out = _search_compiled(p, Tables(p, cp), time.perf_counter() + 60, math.inf, None, 1000, R)
     if not out.optimal or out.sequence != [0, 1, 2] or out.cost != 2.0:
         raise RuntimeError(f"compiled run search self-check failed: {out}")
+    b = _beam_compiled(p, obj, 4, time.perf_counter() + 60, cp, Tables(p, cp), math.inf, None, 0.3, 0.0, R)
+    if b.sequence != [0, 1, 2] or b.cost != 2.0:
+        raise RuntimeError(f"compiled beam self-check failed: {b}")
 
 
 def _search_python(problem: Problem, objective: Objective, deadline: float, cp: Compiled,
@@ -561,19 +634,27 @@ def widening(problem: Problem, objective: Objective, deadline: float, cp: Compil
              first: int = 8, most: int = 1 << 16) -> tuple[RunOutcome | None, int]:
     """Beams of doubling width (from ``first``) while the next one is expected to end by
     ``deadline`` (a beam's time grows with its width: the last one's times 2.2); each scores
-    states by the best plan's cost per part so far. Returns the cheapest plan's outcome
+    states by the best plan's cost per part so far. With :data:`LOAD_FOR_S` or more to go it
+    loads the compiled beam first (about a second from numba's cache: 4-7 x faster beams,
+    so wider ones in the time: 500 parts, 126 at width 64 in Python against 110 at 256
+    compiled in the same seconds). Returns the cheapest plan's outcome
     (None: none below ``upper``) and the widest width run."""
     cp = cp or compile_problem(problem, objective)
     tb = Tables(problem, cp)
     best: RunOutcome | None = None
     w, widest = first, 0
+    engine = "auto"
+    if deadline - time.perf_counter() >= LOAD_FOR_S:
+        from . import compiled
+
+        engine = "compiled" if compiled.run_kernels() is not None else "python"
     bound = upper
     while w <= most:
         t = time.perf_counter()
         if t >= deadline:
             break
         out = beam(problem, objective, w, deadline, cp, tb, upper=bound, rng=rng,
-                   rate=(bound / problem.n) if math.isfinite(bound) else None)
+                   rate=(bound / problem.n) if math.isfinite(bound) else None, engine=engine)
         if not out.complete:
             break
         widest = w

@@ -190,3 +190,18 @@ def test_compiled_run_search_proves_the_products_optimum(n):
     # cut short, the compiled search's bound stays below the optimum
     cut = search(p, obj, time.perf_counter() + 60, cp, max_states=200, engine="compiled")
     assert not cut.complete and cut.lower_bound <= 10 <= cut.cost
+
+
+@pytest.mark.parametrize(("n", "width"), [(20, 256), (60, 64), (200, 16)])
+def test_compiled_beam_is_the_python_beam(n, width):
+    """The same states run by run (the same scores, selection and ties): the same plan."""
+    _run_kernels()
+    p = Problem.from_model(random_product(n, seed=1))
+    obj = Objective()
+    cp = compile_problem(p, obj)
+    py = beam(p, obj, width, time.perf_counter() + 120, cp, engine="python")
+    co = beam(p, obj, width, time.perf_counter() + 120, cp, engine="compiled")
+    assert co.complete and p.is_feasible(co.sequence)
+    assert (co.sequence, co.cost, co.states) == (py.sequence, py.cost, py.states)
+    if n == 20:
+        assert co.cost == 7  # the proven optimum
