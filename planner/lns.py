@@ -448,7 +448,9 @@ class LargeNeighbourhoodSearch(Planner):
                 beams = width  # the restarts are beams of this width with jittered scores
         if cp.rule is None:
             now = time.perf_counter()
-            first_end = now + (0.2 if use_cp else 1.0) * (end - now)
+            # (a beam's plan gains little from the windows: 0.1 of the rest then, leaving the
+            # split bound its time)
+            first_end = now + ((0.1 if extra.get("runs") else 0.2) if use_cp else 1.0) * (end - now)
             start, ev = windowed(start, first_end)
             if use_cp and ev.cost > lb + 1e-9:
                 from .cpsat import split_bound
