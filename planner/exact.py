@@ -746,15 +746,18 @@ def _by_runs(problem: Problem, objective: Objective, deadline: float, max_states
     """The run search (:mod:`.runs`: exact on monotone problems with change costs) until
     ``deadline``: a beam's plan, then A* over runs from it. None where it does not apply or
     finds no plan (an infeasible problem is left to the A*, whose diagnosis says why)."""
-    from .runs import Tables, applies, search, widening
+    from .runs import Tables, applies, beam, search
 
     t0 = time.perf_counter()
     cp = compile_problem(problem, objective)
     if applies(problem, objective, cp) is not None:
         return None
-    b, _ = widening(problem, objective, min(deadline, t0 + 0.2 * (deadline - t0)), cp, most=256)
-    s = search(problem, objective, deadline, cp, Tables(problem, cp), upper=b.cost if b else math.inf,
-               incumbent=b.sequence if b else None, max_states=max_states, engine=engine)
+    tb = Tables(problem, cp)
+    # a narrow beam's plan to prune by (a millisecond at 40 parts; wider beams are lns's, in
+    # the polish: here they cost the proofs time, 0.9 s of 2.4 at random_model(40))
+    b = beam(problem, objective, 16, min(deadline, t0 + 0.2 * (deadline - t0)), cp, tb)
+    s = search(problem, objective, deadline, cp, tb, upper=b.cost, incumbent=b.sequence,
+               max_states=max_states, engine=engine)
     if s.sequence is None:
         return None
     own = sum(cp.own)

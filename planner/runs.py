@@ -51,6 +51,9 @@ from .problem import Problem, bits
 
 #: time to go from which :func:`widening` loads the compiled beam (numba's start, about 1 s)
 LOAD_FOR_S = 2.5
+#: ``engine="auto"``: the Python A* over runs hands over to the compiled one after this long
+#: (random_model(40, seed=1)'s proof takes 0.9 s in Python: at 1 s it sometimes paid the start)
+SWITCH_S = 1.5
 
 
 def applies(problem: Problem, objective: Objective, cp: Compiled | None = None) -> str | None:
@@ -425,9 +428,9 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
     open bound is a proven lower bound on the changes' cost.
 
     ``engine``: "python" (this loop, the reference), "compiled" (:mod:`._run_kernels`, numba;
-    Python where it is unavailable) or "auto": Python for :data:`.compiled.AUTO_SWITCH_S`
-    (numba's start costs about a second: most searches that end sooner never pay it), then,
-    unfinished, the compiled search from the start with the plan found as the bound to beat."""
+    Python where it is unavailable) or "auto": Python for :data:`SWITCH_S` (numba's start
+    costs about a second: most searches that end sooner never pay it), then, unfinished,
+    the compiled search from the start with the plan found as the bound to beat."""
     from . import compiled
 
     cp = cp or compile_problem(problem, objective)
@@ -437,7 +440,7 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
     if engine != "auto":
         return _search_python(problem, objective, deadline, cp, tb, upper, incumbent, max_states)
     t0 = time.perf_counter()
-    switch = t0 + compiled.AUTO_SWITCH_S
+    switch = t0 + SWITCH_S
     out = _search_python(problem, objective, min(deadline, switch), cp, tb, upper, incumbent, max_states)
     if out.complete or out.states >= max_states or time.perf_counter() >= deadline - 0.05:
         return out
