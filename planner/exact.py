@@ -783,8 +783,9 @@ class ExactPlanner(Planner):
     """A* / branch and bound: proven optimum, or best found with lower bound and gap."""
 
     description = (
-        "A* with a consistent bound and branch and bound over placed sets (proves optimality);"
-        " under a time budget, lns polishes a plan it has not proven by polish_at of it"
+        "A* with a consistent bound and branch and bound over placed sets (proves optimality),"
+        " or over runs where that is exact (monotone problems, change costs); under a time"
+        " budget, lns polishes a plan it has not proven by polish_at of it"
     )
     defaults = {
         "method": "astar",
@@ -799,11 +800,10 @@ class ExactPlanner(Planner):
         "polish": True,
         "polish_at": POLISH_AT,
         # method=astar, where the run search is exact (runs.py: monotone problems, change costs):
-        # it runs first, for runs_at of a time budget (without one: runs_s seconds), at most
-        # runs_states states; proven, it is the answer, else the A* runs on with the rest and
-        # the better plan and bound are kept
+        # it takes the A*'s place under a time budget (to polish_at, then lns polishes); without
+        # one it runs for runs_s seconds, then the A* runs on and the better plan and bound are
+        # kept; at most runs_states states; false: the A* alone
         "runs": True,
-        "runs_at": 0.4,
         "runs_s": 5.0,
         "runs_states": 500_000,
         "runs_max_n": 300,  # ... on problems of at most this many parts (beyond, lns's beams in the polish)
