@@ -14,92 +14,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._kernels import _hash, _jit, has_bit
+from ._kernels import _inline, _jit, find_set, has_bit, heap_pop, heap_push, rehash
+
+__all__ = ["rehash", "h", "search_run", "beam_layer"]  # rehash: the caller grows the table with it
 
 EPS = 1e-9
 RUNNING = 0
 PROVEN = 2  # the smallest bound on the open list reached the plan in hand (or the list is empty)
 STATES = 4  # the state budget was exceeded
 GROW = 5
-
-
-@_jit
-def _find(slots, keys, key):
-    mask = slots.shape[0] - 1
-    s = np.int64(_hash(key) & np.uint64(mask))
-    K = key.shape[0]
-    while True:
-        j = slots[s]
-        if j < 0:
-            return s, -1
-        same = True
-        for w in range(K):
-            if keys[j, w] != key[w]:
-                same = False
-                break
-        if same:
-            return s, j
-        s = (s + 1) & mask
-
-
-@_jit
-def rehash(slots, keys, nstates):
-    for j in range(nstates):
-        s, _ = _find(slots, keys, keys[j])
-        slots[s] = j
-
-
-@_jit
-def _less(hf, hc, hn, a, b):
-    if hf[a] != hf[b]:
-        return hf[a] < hf[b]
-    if hc[a] != hc[b]:
-        return hc[a] < hc[b]
-    return hn[a] > hn[b]
-
-
-@_jit
-def _swap(hf, hc, hn, hi, a, b):
-    hf[a], hf[b] = hf[b], hf[a]
-    hc[a], hc[b] = hc[b], hc[a]
-    hn[a], hn[b] = hn[b], hn[a]
-    hi[a], hi[b] = hi[b], hi[a]
-
-
-@_jit
-def _push(hf, hc, hn, hi, size, f, c, cnt, idx):
-    k = size
-    hf[k] = f
-    hc[k] = c
-    hn[k] = cnt
-    hi[k] = idx
-    while k > 0:
-        p = (k - 1) >> 1
-        if _less(hf, hc, hn, k, p):
-            _swap(hf, hc, hn, hi, k, p)
-            k = p
-        else:
-            break
-    return size + 1
-
-
-@_jit
-def _pop(hf, hc, hn, hi, size):
-    last = size - 1
-    _swap(hf, hc, hn, hi, 0, last)
-    k = 0
-    while True:
-        c = 2 * k + 1
-        if c >= last:
-            break
-        if c + 1 < last and _less(hf, hc, hn, c + 1, c):
-            c += 1
-        if _less(hf, hc, hn, c, k):
-            _swap(hf, hc, hn, hi, c, k)
-            k = c
-        else:
-            break
-    return last
 
 
 @_jit
@@ -126,6 +49,26 @@ def _removable(NR, opt_start, g, n, i, r, can_start, base):
         if not hit:
             return True
     return False
+
+
+@_inline
+def free_sets(NR, opt_start, CD, can_start, base, n, rem, free):
+    """Per direction group, the remaining parts that can come out along it now (``free``,
+    overwritten), as :meth:`.runs.Tables.free` from scratch."""
+    for g in range(CD.shape[0]):
+        for w in range(rem.shape[0]):
+            free[g, w] = 0
+            x = CD[g, w] & rem[w]
+            while x:
+                low = x & (~x + np.uint64(1))
+                x ^= low
+                bit = 0
+                y = low
+                while y > np.uint64(1):
+                    y >>= np.uint64(1)
+                    bit += 1
+                if _removable(NR, opt_start, g, n, w * 64 + bit, rem, can_start, base):
+                    free[g, w] |= low
 
 
 @_jit
@@ -205,11 +148,14 @@ def h(ever_dir, dir_order, tool_mask, tool_order, group_dir, cd, ct, ntools, r, 
 
 @_jit
 def search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
-               keys, cost, parent, label, slots, hf, hc, hn, hi, ctr, fl, limit, max_states):
-    """Resume the A* over runs. ``ctr``: [states stored, heap size, expanded, push counter,
+               keys, cost, parent, label, slots, H, ctr, fl, limit, max_states):
+    """Resume the A* over runs. ``H``: the heap (:func:`._kernels.heap_push`'s five arrays:
+    f, cost, minus the push counter, unused, state index; popped in that order, as the
+    Python loop's tuples). ``ctr``: [states stored, heap size, expanded, push counter,
     plan state (-1: none), status]; ``fl``: [plan cost (the bound to beat), last f popped].
     ``HD``: the bound's tables (ever_dir, dir_order, tool_mask, tool_order, group_dir)."""
     ever_dir, dir_order, tool_mask, tool_order, group_dir = HD
+    hf, hc, _, _, hi = H
     W = keys.shape[1] - 1
     G = CD.shape[0]
     NT = TM.shape[0]
@@ -236,7 +182,7 @@ def search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
             return
         c0 = hc[0]
         j = hi[0]
-        ctr[1] = _pop(hf, hc, hn, hi, ctr[1])
+        ctr[1] = heap_pop(H, ctr[1])
         if cost[j] < c0 - 1e-12:
             continue  # a cheaper way to this state was found after this entry
         done += 1
@@ -245,21 +191,7 @@ def search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
         g0 = lab // NT if lab >= 0 else -1
         b0 = lab % NT if lab >= 0 else -1
         rem = keys[j, :W]
-        for g in range(G):
-            for w in range(W):
-                free[g, w] = 0
-            for w in range(W):
-                x = CD[g, w] & rem[w]
-                while x:
-                    low = x & (~x + np.uint64(1))
-                    x ^= low
-                    bit = 0
-                    y = low
-                    while y > np.uint64(1):
-                        y >>= np.uint64(1)
-                        bit += 1
-                    if _removable(NR, opt_start, g, n, w * 64 + bit, rem, can_start, base):
-                        free[g, w] |= low
+        free_sets(NR, opt_start, CD, can_start, base, n, rem, free)
         for g in range(G):
             for b in range(NT):
                 if g == g0 and b == b0:
@@ -289,7 +221,7 @@ def search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
                     if r[w]:
                         empty = False
                 key[W] = np.uint64(g * NT + b + 1)
-                s, k = _find(slots, keys, key)
+                s, k = find_set(slots, keys, key)
                 if empty:
                     # a plan: kept as a state of its own (never pushed)
                     if k < 0:
@@ -317,7 +249,7 @@ def search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
                 parent[k] = j
                 label[k] = g * NT + b
                 ctr[3] += 1
-                ctr[1] = _push(hf, hc, hn, hi, ctr[1], f2, c2, ctr[3], k)
+                ctr[1] = heap_push(H, ctr[1], f2, c2, -ctr[3], 0, k)
     ctr[5] = PROVEN
 
 
@@ -345,20 +277,7 @@ def beam_layer(NR, opt_start, CD, TM, DEP, can_start, base, n, cd, ct, lkeys, lc
         g0 = lab // NT if lab >= 0 else -1
         b0 = lab % NT if lab >= 0 else -1
         c0 = lcost[j]
-        for g in range(G):
-            for w in range(W):
-                free[g, w] = 0
-                x = CD[g, w] & rem[w]
-                while x:
-                    low = x & (~x + np.uint64(1))
-                    x ^= low
-                    bit = 0
-                    y = low
-                    while y > np.uint64(1):
-                        y >>= np.uint64(1)
-                        bit += 1
-                    if _removable(NR, opt_start, g, n, w * 64 + bit, rem, can_start, base):
-                        free[g, w] |= low
+        free_sets(NR, opt_start, CD, can_start, base, n, rem, free)
         for g in range(G):
             for b in range(NT):
                 if g == g0 and b == b0:
@@ -393,7 +312,7 @@ def beam_layer(NR, opt_start, CD, TM, DEP, can_start, base, n, cd, ct, lkeys, lc
                     best[2] = g * NT + b
                     continue
                 key[W] = np.uint64(g * NT + b + 1)
-                s, k = _find(slots, ckeys, key)
+                s, k = find_set(slots, ckeys, key)
                 if k >= 0:
                     if c2 < ccost[k]:
                         ccost[k] = c2

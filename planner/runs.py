@@ -203,24 +203,12 @@ class Tables:
         possible directions (tools) are pairwise disjoint each need one (less the one in hand)."""
         v = 0.0
         if self.cd > 0:
-            k = u = 0
-            for i in self.dir_order:
-                if rem >> i & 1:
-                    m = self.ever_dir[i]
-                    if not m & u:
-                        u |= m
-                        k += 1
+            k, u = _family(self.dir_order, self.ever_dir, rem)
             if k:
                 d = self.group_dirs[g] if g >= 0 else -1
                 v += self.cd * (k - 1 if d < 0 or u >> d & 1 else k)
         if self.ct > 0 and len(self.tools) > 1:
-            k = u = 0
-            for i in self.tool_order:
-                if rem >> i & 1:
-                    m = self.tool_mask[i]
-                    if not m & u:
-                        u |= m
-                        k += 1
+            k, u = _family(self.tool_order, self.tool_mask, rem)
             if k:
                 v += self.ct * (k - 1 if b < 0 or u >> b & 1 else k)
         return v
@@ -270,6 +258,19 @@ class Tables:
                 for b, tm in enumerate(self.tools):
                     if tm & f:
                         yield g, b
+
+
+def _family(order: list[int], masks: list[int], rem: int) -> tuple[int, int]:
+    """A greedy family of remaining parts (in ``order``) with pairwise disjoint ``masks``: its
+    size and the union of its masks."""
+    k = u = 0
+    for i in order:
+        if rem >> i & 1:
+            m = masks[i]
+            if not m & u:
+                u |= m
+                k += 1
+    return k, u
 
 
 @dataclass
@@ -496,18 +497,19 @@ def _search_compiled(problem: Problem, tb: Tables, deadline: float, upper: float
     parent = np.full(cap, -1, dtype=np.int64)
     label = np.full(cap, -1, dtype=np.int64)
     slots = np.full(2 * cap, -1, dtype=np.int64)
-    hf, hc = np.zeros(cap), np.zeros(cap)
-    hn, hi = np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64)
+    # the heap (f, cost, minus the push counter, unused, state index): _kernels' heap order
+    H = (np.zeros(cap), np.zeros(cap), np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64),
+         np.zeros(cap, dtype=np.int64))
     full = _words(problem.full, W)
     keys[0, :W] = full
     R.rehash(slots, keys, 1)
     h0 = R.h(*HD, cd, ct, TM.shape[0], full, -1, -1)
-    hf[0], hc[0], hn[0], hi[0] = h0, 0.0, 0, 0
+    H[0][0] = h0
     ctr = np.array([1, 1, 0, 0, -1, 0], dtype=np.int64)
     fl = np.array([upper, h0])
     while True:
         R.search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
-                     keys, cost, parent, label, slots, hf, hc, hn, hi, ctr, fl, 4096, max_states)
+                     keys, cost, parent, label, slots, H, ctr, fl, 4096, max_states)
         status = int(ctr[5])
         if status == R.GROW:
             grow = 2 * keys.shape[0]
@@ -515,8 +517,7 @@ def _search_compiled(problem: Problem, tb: Tables, deadline: float, upper: float
             cost = np.concatenate([cost, np.zeros_like(cost)])
             parent = np.concatenate([parent, np.full_like(parent, -1)])
             label = np.concatenate([label, np.full_like(label, -1)])
-            hf, hc = np.concatenate([hf, np.zeros_like(hf)]), np.concatenate([hc, np.zeros_like(hc)])
-            hn, hi = np.concatenate([hn, np.zeros_like(hn)]), np.concatenate([hi, np.zeros_like(hi)])
+            H = tuple(np.concatenate([x, np.zeros_like(x)]) for x in H)
             slots = np.full(2 * grow, -1, dtype=np.int64)
             R.rehash(slots, keys, int(ctr[0]))
             continue
@@ -543,7 +544,7 @@ def _search_compiled(problem: Problem, tb: Tables, deadline: float, upper: float
         if seq is None:
             return RunOutcome(None, math.inf, math.inf, False, states, True, time.perf_counter() - t0)
         return RunOutcome(seq, ub, ub, True, states, True, time.perf_counter() - t0)
-    lb = min(float(hf[0]) if ctr[1] > 0 else ub, ub)
+    lb = min(float(H[0][0]) if ctr[1] > 0 else ub, ub)
     return RunOutcome(seq, ub, lb, lb >= ub - 1e-9, states, False, time.perf_counter() - t0)
 
 
