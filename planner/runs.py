@@ -153,6 +153,9 @@ class Tables:
                 if row[i] is not None and not (row[i] & anc[i] & ~(1 << i)):
                     self.ever_dir[i] |= 1 << a
         self.dir_order = sorted(range(n), key=lambda i: self.ever_dir[i].bit_count())
+        self.dir_full = 0
+        for m in self.ever_dir:
+            self.dir_full |= m
         self.tool_mask = [sum(1 << b for b in range(len(self.tools)) if self.tools[b] >> i & 1) for i in range(n)]
         full_t = (1 << len(self.tools)) - 1
         self.tool_order = sorted((i for i in range(n) if self.tool_mask[i] != full_t),
@@ -203,12 +206,12 @@ class Tables:
         possible directions (tools) are pairwise disjoint each need one (less the one in hand)."""
         v = 0.0
         if self.cd > 0:
-            k, u = _family(self.dir_order, self.ever_dir, rem)
+            k, u = _family(self.dir_order, self.ever_dir, rem, self.dir_full)
             if k:
                 d = self.group_dirs[g] if g >= 0 else -1
                 v += self.cd * (k - 1 if d < 0 or u >> d & 1 else k)
         if self.ct > 0 and len(self.tools) > 1:
-            k, u = _family(self.tool_order, self.tool_mask, rem)
+            k, u = _family(self.tool_order, self.tool_mask, rem, (1 << len(self.tools)) - 1)
             if k:
                 v += self.ct * (k - 1 if b < 0 or u >> b & 1 else k)
         return v
@@ -260,9 +263,10 @@ class Tables:
                         yield g, b
 
 
-def _family(order: list[int], masks: list[int], rem: int) -> tuple[int, int]:
-    """A greedy family of remaining parts (in ``order``) with pairwise disjoint ``masks``: its
-    size and the union of its masks."""
+def _family(order: list[int], masks: list[int], rem: int, full: int) -> tuple[int, int]:
+    """A greedy family of remaining parts (in ``order``, fewest bits first) with pairwise
+    disjoint ``masks``: its size and the union of its masks (once that is ``full`` no later
+    part, whose mask is not empty, can join)."""
     k = u = 0
     for i in order:
         if rem >> i & 1:
@@ -270,6 +274,8 @@ def _family(order: list[int], masks: list[int], rem: int) -> tuple[int, int]:
             if not m & u:
                 u |= m
                 k += 1
+                if u == full:
+                    break
     return k, u
 
 
