@@ -358,6 +358,8 @@ class LargeNeighbourhoodSearch(Planner):
         "anneal_share": 0.0,  # share of the budget for lns's own annealing from the best plan (0: off)
         "anneal_max_n": 100,  # ... on problems of at most this many parts (then in the restarts)
         "runs_share": 0.35,  # share of the budget for beams over runs (runs.py; monotone problems, change costs)
+        "runs_search_share": 0.25,  # then the A* over runs from the best plan, for its bound (and proof)
+        "runs_search_max_n": 50,  # ... on problems of at most this many parts (beyond, its bound is the weaker)
     }
 
     def solve(
@@ -437,8 +439,10 @@ class LargeNeighbourhoodSearch(Planner):
                 # plans a run at a time: far better starts than the greedy's at 100-500 parts
                 r0 = time.perf_counter()
                 const_all = const + sum(cp.own)
+                # (where the A* over runs follows, the beams stop at width 512: it needs the time)
+                small = problem.n <= int(p["runs_search_max_n"]) and float(p["runs_search_share"]) > 0
                 got, width = widening(problem, objective, min(end, r0 + rshare * total), cp,
-                                      ev.cost - const_all + 1e-9, rng)
+                                      ev.cost - const_all + 1e-9, rng, most=512 if small else 1 << 16)
                 extra["runs"] = {"width": width, "s": round(time.perf_counter() - r0, 3),
                                  "cost": got.cost + const_all if got is not None else None}
                 if got is not None:
@@ -446,6 +450,22 @@ class LargeNeighbourhoodSearch(Planner):
                     if ev2.feasible and ev2.cost < ev.cost - 1e-9:
                         start, ev = got.sequence, ev2
                 beams = width  # the restarts are beams of this width with jittered scores
+                sshare = float(p["runs_search_share"])
+                if sshare > 0 and problem.n <= int(p["runs_search_max_n"]) and ev.cost > lb + 1e-9:
+                    # exact where it applies: its smallest open bound is proven (40 parts: 13, the
+                    # optimum 14, where the split bound proves 8-12), and it may prove the plan
+                    from .runs import search
+
+                    s0 = time.perf_counter()
+                    out = search(problem, objective, min(end, s0 + sshare * total), cp,
+                                 upper=ev.cost - const_all, incumbent=list(start))
+                    extra["runs"].update(search_s=round(time.perf_counter() - s0, 3), search_states=out.states,
+                                         search_bound=out.lower_bound + const_all)
+                    lb = max(lb, out.lower_bound + const_all)
+                    if out.sequence is not None and out.cost + const_all < ev.cost - 1e-9:
+                        ev2 = evaluate(problem, objective, out.sequence)
+                        if ev2.feasible and ev2.cost < ev.cost - 1e-9:
+                            start, ev = out.sequence, ev2
         if cp.rule is None:
             now = time.perf_counter()
             # (a beam's plan gains little from the windows: 0.1 of the rest then, leaving the

@@ -290,6 +290,7 @@ class RunOutcome:
     states: int
     complete: bool  # the search ran to its end (not cut short)
     elapsed_s: float
+    exhaustive: bool = False  # a beam that never left a state out (no wider one finds more)
 
 
 def _unwind(node) -> list[int]:
@@ -329,6 +330,7 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
     layer: dict[tuple[int, int, int], tuple] = {(problem.full, -1, -1): (0.0, None, None, 0)}
     states = 0
     complete = True
+    cut = False
     while layer:
         nxt: dict[tuple[int, int, int], tuple] = {}
         for (rem, g0, b0), (cost, node, pfree, gone) in layer.items():
@@ -355,6 +357,7 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
         lam = rate
         items = list(nxt.items())
         if len(items) > width:
+            cut = True
             jitter = rng.random(len(items)) * max(noise, 1e-6) if rng is not None else np.zeros(len(items))
             score = [v[0] + lam * k[0].bit_count() + e for (k, v), e in zip(items, jitter, strict=True)]
             keep = np.argpartition(np.asarray(score), width - 1)[:width]
@@ -363,7 +366,8 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
     seq = _unwind(best_node) if best_node is not None else None
     if seq is not None:  # the order may cost less than its runs' labels say (other directions, tools)
         best_cost = min(best_cost, changes_cost(problem, objective, seq, cp))
-    return RunOutcome(seq, best_cost, -math.inf, False, states, complete, time.perf_counter() - t0)
+    return RunOutcome(seq, best_cost, -math.inf, False, states, complete, time.perf_counter() - t0,
+                      complete and not cut)
 
 
 def _beam_compiled(problem: Problem, objective: Objective, width: int, deadline: float, cp: Compiled,
@@ -387,6 +391,7 @@ def _beam_compiled(problem: Problem, objective: Objective, width: int, deadline:
     found = None  # (layer, parent index, label) of the best plan
     states = 0
     complete = True
+    cut = False
     while lkeys.shape[0]:
         before = best[0]
         m = R.beam_layer(NR, opt_start, CD, TM, DEP, can_start, base, n, cd, ct, lkeys, lcost,
@@ -402,13 +407,15 @@ def _beam_compiled(problem: Problem, objective: Objective, width: int, deadline:
         score = ccost[:m] + rate * np.bitwise_count(ckeys[:m, :W]).sum(axis=1)
         if rng is not None:
             score = score + rng.random(m) * max(noise, 1e-6)
+        cut = cut or m > width
         keep = np.argpartition(score, width - 1)[:width] if m > width else np.arange(m)
         parents.append(cparent[keep].copy())
         labels.append(clabel[keep].copy())
         lkeys = ckeys[keep].copy()
         lcost = ccost[keep].copy()
     if found is None:
-        return RunOutcome(None, math.inf, -math.inf, False, states, complete, time.perf_counter() - t0)
+        return RunOutcome(None, math.inf, -math.inf, False, states, complete, time.perf_counter() - t0,
+                          complete and not cut)
     layer, j, lab = found
     path = [lab]
     while layer > 0:
@@ -422,7 +429,8 @@ def _beam_compiled(problem: Problem, objective: Objective, width: int, deadline:
     assert rem == 0, "the compiled beam's plan does not remove every part"
     seq = order[::-1]
     cost = min(float(best[0]), changes_cost(problem, objective, seq, cp))
-    return RunOutcome(seq, cost, -math.inf, False, states, complete, time.perf_counter() - t0)
+    return RunOutcome(seq, cost, -math.inf, False, states, complete, time.perf_counter() - t0,
+                      complete and not cut)
 
 
 def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled | None = None,
@@ -435,14 +443,15 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
     open bound is a proven lower bound on the changes' cost.
 
     ``engine``: "python" (this loop, the reference), "compiled" (:mod:`._run_kernels`, numba;
-    Python where it is unavailable) or "auto": Python for :data:`SWITCH_S` (numba's start
-    costs about a second: most searches that end sooner never pay it), then, unfinished,
-    the compiled search from the start with the plan found as the bound to beat."""
+    Python where it is unavailable) or "auto": compiled at once where the kernels are loaded
+    in this process, else Python for :data:`SWITCH_S` (numba's start costs about a second:
+    most searches that end sooner never pay it), then, unfinished, the compiled search from
+    the start with the plan found as the bound to beat."""
     from . import compiled
 
     cp = cp or compile_problem(problem, objective)
     tb = tables or Tables(problem, cp)
-    if engine == "compiled" and compiled.run_kernels() is not None:
+    if (engine == "compiled" and compiled.run_kernels() is not None) or (engine == "auto" and compiled.kernels_loaded()):
         return _search_compiled(problem, tb, deadline, upper, incumbent, max_states)
     if engine != "auto":
         return _search_python(problem, objective, deadline, cp, tb, upper, incumbent, max_states)
@@ -670,6 +679,8 @@ def widening(problem: Problem, objective: Objective, deadline: float, cp: Compil
         widest = w
         if out.sequence is not None and out.cost < bound:
             best, bound = out, out.cost
+        if out.exhaustive:
+            break  # it left no state out: a wider beam finds nothing more
         took = time.perf_counter() - t
         if time.perf_counter() + 2.2 * took > deadline:
             break

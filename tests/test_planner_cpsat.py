@@ -232,12 +232,13 @@ def test_cpsat_base_part_with_predecessors_is_infeasible():
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_lns_cpsat_bounds_stay_below_the_astar_optimum(seed):
-    # without its exact phase lns bounds by the split bound and the run relaxation alone
+    # without its exact phases (the A* and the A* over runs) lns bounds by the split bound and
+    # the run relaxation alone
     p = Problem.from_model(random_product(12, seed=seed))
     obj = Objective()
     a = solve(p, obj, "exact", budget=Budget(time_s=60))
     assert a.optimal
-    r = solve(p, obj, "lns", params={"exact_share": 0.0}, budget=Budget(time_s=3))
+    r = solve(p, obj, "lns", params={"exact_share": 0.0, "runs_search_share": 0.0}, budget=Budget(time_s=3))
     assert "cpsat_split" in r.extra
     assert r.lower_bound <= a.evaluation.cost + 1e-9 <= r.evaluation.cost + 1e-9
     assert p.is_feasible(r.sequence)

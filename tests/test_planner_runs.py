@@ -205,3 +205,17 @@ def test_compiled_beam_is_the_python_beam(n, width):
     assert (co.sequence, co.cost, co.states) == (py.sequence, py.cost, py.states)
     if n == 20:
         assert co.cost == 7  # the proven optimum
+
+
+def test_lns_proves_a_30_part_product_by_the_run_search():
+    """lns runs the A* over runs after its beams (up to runs_search_max_n parts): at 30 parts
+    it proves the optimum (10), which the split bound alone does not (8, the A*'s 17/8)."""
+    from asmplan.planner import Budget, solve
+
+    p = Problem.from_model(random_product(30, seed=1))
+    r = solve(p, Objective(), "lns", seed=0, budget=Budget(time_s=4), params={"exact_share": 0.0})
+    assert r.optimal is True and r.evaluation.cost == 10 and r.lower_bound == 10
+    assert r.extra["runs"]["search_bound"] == 10 and r.extra["runs"]["search_states"] > 0
+    off = solve(p, Objective(), "lns", seed=0, budget=Budget(time_s=2),
+                params={"exact_share": 0.0, "runs_search_share": 0.0})
+    assert "search_bound" not in off.extra["runs"] and off.lower_bound <= 10 <= off.evaluation.cost
