@@ -117,6 +117,55 @@ def closure(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, r, work):
                 work[bw] |= (np.uint64(1) << np.uint64(base & 63)) & CD[g, bw] & TM[b, bw]
 
 
+@_inline
+def held(word, NT):
+    """(direction group, tool) of a state's label word (-1, -1 for the start's 0)."""
+    lab = np.int64(word) - 1
+    if lab < 0:
+        return -1, -1
+    return lab // NT, lab % NT
+
+
+@_inline
+def label_cost(c0, g0, b0, g, b, cd, ct, free, TM):
+    """The cost after moving from label (g0, b0) to (g, b), or -1 when (g, b) is the label in
+    hand or takes out nothing now (no free part of group ``g`` that tool ``b`` serves)."""
+    if g == g0 and b == b0:
+        return -1.0
+    meet = False
+    for w in range(free.shape[1]):
+        if free[g, w] & TM[b, w]:
+            meet = True
+            break
+    if not meet:
+        return -1.0
+    c2 = c0
+    if g0 >= 0:
+        if g != g0:
+            c2 += cd
+        if b != b0:
+            c2 += ct
+    return c2
+
+
+@_inline
+def close_to_key(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, rem, free, r, work, key):
+    """The child of ``rem`` under label (g, b): its remaining set in ``r`` and ``key`` (with the
+    label word); True when nothing is left (a plan)."""
+    W = rem.shape[0]
+    for w in range(W):
+        r[w] = rem[w]
+        work[w] = free[g, w] & TM[b, w]
+    closure(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, r, work)
+    empty = True
+    for w in range(W):
+        key[w] = r[w]
+        if r[w]:
+            empty = False
+    key[W] = np.uint64(g * TM.shape[0] + b + 1)
+    return empty
+
+
 @_jit
 def h(ever_dir, dir_order, tool_mask, tool_order, group_dir, cd, ct, ntools, r, g, b):
     v = 0.0
@@ -187,40 +236,15 @@ def search_run(NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct,
             continue  # a cheaper way to this state was found after this entry
         done += 1
         ctr[2] += 1
-        lab = np.int64(keys[j, W]) - 1
-        g0 = lab // NT if lab >= 0 else -1
-        b0 = lab % NT if lab >= 0 else -1
+        g0, b0 = held(keys[j, W], NT)
         rem = keys[j, :W]
         free_sets(NR, opt_start, CD, can_start, base, n, rem, free)
         for g in range(G):
             for b in range(NT):
-                if g == g0 and b == b0:
+                c2 = label_cost(c0, g0, b0, g, b, cd, ct, free, TM)
+                if c2 < 0 or c2 >= fl[0] - EPS:
                     continue
-                meet = False
-                for w in range(W):
-                    if free[g, w] & TM[b, w]:
-                        meet = True
-                        break
-                if not meet:
-                    continue
-                c2 = c0
-                if g0 >= 0:
-                    if g != g0:
-                        c2 += cd
-                    if b != b0:
-                        c2 += ct
-                if c2 >= fl[0] - EPS:
-                    continue
-                for w in range(W):
-                    r[w] = rem[w]
-                    work[w] = free[g, w] & TM[b, w]
-                closure(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, r, work)
-                empty = True
-                for w in range(W):
-                    key[w] = r[w]
-                    if r[w]:
-                        empty = False
-                key[W] = np.uint64(g * NT + b + 1)
+                empty = close_to_key(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, rem, free, r, work, key)
                 s, k = find_set(slots, keys, key)
                 if empty:
                     # a plan: kept as a state of its own (never pushed)
@@ -273,45 +297,19 @@ def beam_layer(NR, opt_start, CD, TM, DEP, can_start, base, n, cd, ct, lkeys, lc
     m = 0
     for j in range(m_in):
         rem = lkeys[j, :W]
-        lab = np.int64(lkeys[j, W]) - 1
-        g0 = lab // NT if lab >= 0 else -1
-        b0 = lab % NT if lab >= 0 else -1
+        g0, b0 = held(lkeys[j, W], NT)
         c0 = lcost[j]
         free_sets(NR, opt_start, CD, can_start, base, n, rem, free)
         for g in range(G):
             for b in range(NT):
-                if g == g0 and b == b0:
+                c2 = label_cost(c0, g0, b0, g, b, cd, ct, free, TM)
+                if c2 < 0 or c2 >= best[0]:
                     continue
-                meet = False
-                for w in range(W):
-                    if free[g, w] & TM[b, w]:
-                        meet = True
-                        break
-                if not meet:
-                    continue
-                c2 = c0
-                if g0 >= 0:
-                    if g != g0:
-                        c2 += cd
-                    if b != b0:
-                        c2 += ct
-                if c2 >= best[0]:
-                    continue
-                empty = True
-                for w in range(W):
-                    r[w] = rem[w]
-                    work[w] = free[g, w] & TM[b, w]
-                closure(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, r, work)
-                for w in range(W):
-                    key[w] = r[w]
-                    if r[w]:
-                        empty = False
-                if empty:
+                if close_to_key(NR, opt_start, CD, TM, DEP, can_start, base, n, g, b, rem, free, r, work, key):
                     best[0] = c2
                     best[1] = j
                     best[2] = g * NT + b
                     continue
-                key[W] = np.uint64(g * NT + b + 1)
                 s, k = find_set(slots, ckeys, key)
                 if k >= 0:
                     if c2 < ccost[k]:
