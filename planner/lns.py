@@ -375,6 +375,7 @@ class LargeNeighbourhoodSearch(Planner):
         end = t0 + total
         cp = compile_problem(problem, objective)
         const = objective.constant(problem)
+        const_all = const + sum(cp.own)  # what no order changes: plans' costs less it are the runs'
         start = None
         extra: dict = {}
         first_s = None
@@ -431,18 +432,19 @@ class LargeNeighbourhoodSearch(Planner):
             return seq, evaluate(problem, objective, seq)
 
         rshare = float(p["runs_share"])
-        beams = 0
+        beams, tables = 0, None  # (the restarts' beam width and tables, where runs apply)
         if rshare > 0 and ev.cost > lb + 1e-9:
-            from .runs import applies, widening
+            from .runs import Tables, applies, widening
 
             if applies(problem, objective, cp) is None:
                 # plans a run at a time: far better starts than the greedy's at 100-500 parts
                 r0 = time.perf_counter()
-                const_all = const + sum(cp.own)
+                tables = Tables(problem, cp)  # for the beams, the search and the restarts
                 # (where the A* over runs follows, the beams stop at width 512: it needs the time)
                 small = problem.n <= int(p["runs_search_max_n"]) and float(p["runs_search_share"]) > 0
                 got, width = widening(problem, objective, min(end, r0 + rshare * total), cp,
-                                      ev.cost - const_all + 1e-9, rng, most=512 if small else 1 << 16)
+                                      ev.cost - const_all + 1e-9, rng, most=512 if small else 1 << 16,
+                                      tables=tables)
                 extra["runs"] = {"width": width, "s": round(time.perf_counter() - r0, 3),
                                  "cost": got.cost + const_all if got is not None else None}
                 if got is not None:
@@ -457,7 +459,7 @@ class LargeNeighbourhoodSearch(Planner):
                     from .runs import search
 
                     s0 = time.perf_counter()
-                    out = search(problem, objective, min(end, s0 + sshare * total), cp,
+                    out = search(problem, objective, min(end, s0 + sshare * total), cp, tables,
                                  upper=ev.cost - const_all, incumbent=list(start))
                     extra["runs"].update(search_s=round(time.perf_counter() - s0, 3), search_states=out.states,
                                          search_bound=out.lower_bound + const_all)
@@ -534,8 +536,8 @@ class LargeNeighbourhoodSearch(Planner):
                     # every other restart a beam over runs, its scores jittered by up to 1 change
                     from .runs import beam
 
-                    got = beam(problem, objective, beams, end, cp, upper=math.inf, rng=rng,
-                               rate=(ev.cost - const - sum(cp.own)) / problem.n, noise=min(cp.cd, cp.ct) or 1.0)
+                    got = beam(problem, objective, beams, end, cp, tables, upper=math.inf, rng=rng,
+                               rate=(ev.cost - const_all) / problem.n, noise=min(cp.cd, cp.ct) or 1.0)
                     if got.sequence is None:
                         break
                     s2 = got.sequence

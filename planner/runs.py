@@ -137,6 +137,7 @@ class Tables:
         self.dep = dep
         self.can_start = [problem.can_start(i) for i in range(n)]
         self._families(problem, cp, per_dir)
+        self.arrays: tuple | None = None  # the compiled kernels' copy (kernel_tables)
 
     def _families(self, problem: Problem, cp: Compiled, per_dir: list[list[int | None]]) -> None:
         """The bound's data: per part the directions it may ever come out along (never one its
@@ -477,7 +478,14 @@ def _words(mask: int, W: int) -> np.ndarray:
 
 
 def kernel_tables(tb: Tables) -> tuple:
-    """The arrays :func:`._run_kernels.search_run` takes, from the Python tables."""
+    """The arrays :func:`._run_kernels.search_run` takes, from the Python tables (built once
+    per tables: every beam of a widening and the search use the same)."""
+    if tb.arrays is None:
+        tb.arrays = _kernel_arrays(tb)
+    return tb.arrays
+
+
+def _kernel_arrays(tb: Tables) -> tuple:
     n = tb.n
     W = max(1, (n + 63) // 64)
     G = len(tb.groups)
@@ -650,7 +658,7 @@ def changes_cost(problem: Problem, objective: Objective, sequence: list[int], cp
 
 def widening(problem: Problem, objective: Objective, deadline: float, cp: Compiled | None = None,
              upper: float = math.inf, rng: np.random.Generator | None = None,
-             first: int = 8, most: int = 1 << 16) -> tuple[RunOutcome | None, int]:
+             first: int = 8, most: int = 1 << 16, tables: Tables | None = None) -> tuple[RunOutcome | None, int]:
     """Beams of doubling width (from ``first``) while the next one is expected to end by
     ``deadline`` (a beam's time grows with its width: the last one's times 2.2); each scores
     states by the best plan's cost per part so far. With :data:`LOAD_FOR_S` or more to go it
@@ -659,7 +667,7 @@ def widening(problem: Problem, objective: Objective, deadline: float, cp: Compil
     compiled in the same seconds). Returns the cheapest plan's outcome
     (None: none below ``upper``) and the widest width run."""
     cp = cp or compile_problem(problem, objective)
-    tb = Tables(problem, cp)
+    tb = tables or Tables(problem, cp)
     best: RunOutcome | None = None
     w, widest = first, 0
     engine = "auto"
