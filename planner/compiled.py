@@ -110,7 +110,7 @@ def run_kernels():
     return R
 
 
-def kernels_loaded() -> bool:
+def run_kernels_loaded() -> bool:
     """Whether the run search's kernels are already loaded in this process (no start to pay)."""
     return _run_mod is not None
 

@@ -323,7 +323,7 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
     if engine != "python":
         from . import compiled
 
-        R = compiled.run_kernels() if engine == "compiled" or compiled.kernels_loaded() else None
+        R = compiled.run_kernels() if engine == "compiled" or compiled.run_kernels_loaded() else None
         if R is not None:
             return _beam_compiled(problem, objective, width, deadline, cp, tb, upper, rng, rate, noise, R)
     best_cost, best_node = math.inf, None
@@ -452,7 +452,7 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
 
     cp = cp or compile_problem(problem, objective)
     tb = tables or Tables(problem, cp)
-    if (engine == "compiled" and compiled.run_kernels() is not None) or (engine == "auto" and compiled.kernels_loaded()):
+    if (engine == "compiled" and compiled.run_kernels() is not None) or (engine == "auto" and compiled.run_kernels_loaded()):
         return _search_compiled(problem, tb, deadline, upper, incumbent, max_states)
     if engine != "auto":
         return _search_python(problem, objective, deadline, cp, tb, upper, incumbent, max_states)
