@@ -51,7 +51,7 @@ import numpy as np
 from ..errors import InfeasibleError, PlanningError
 from .base import Budget, Planner, Result, register, relative_gap
 from .objective import Objective, evaluate
-from .problem import Problem, bits
+from .problem import Problem, bits, successor_masks
 
 
 @dataclass
@@ -86,10 +86,7 @@ class _Tables:
 
     def __init__(self, problem: Problem):
         n = problem.n
-        self.succ = [0] * n  # succ[j]: parts that need j before them
-        for i, m in enumerate(problem.pred_mask):
-            for j in bits(m):
-                self.succ[j] |= 1 << i
+        self.succ = successor_masks(problem.pred_mask)  # succ[j]: parts that need j before them
         rel = [problem.related_mask(i) for i in range(n)]
         # dep[r]: parts whose removability may change when r is removed
         self.dep = [0] * n

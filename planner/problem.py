@@ -284,6 +284,15 @@ def bits(mask: int) -> list[int]:
     return out
 
 
+def successor_masks(pred_mask: list[int]) -> list[int]:
+    """Per part ``j``, the parts that need ``j`` before them (``pred_mask`` transposed)."""
+    succ = [0] * len(pred_mask)
+    for i, m in enumerate(pred_mask):
+        for j in bits(m):
+            succ[j] |= 1 << i
+    return succ
+
+
 @dataclass
 class Problem:
     """Feasibility oracle and per-part data the objectives and planners share.

@@ -47,7 +47,7 @@ import numpy as np
 from .bounds import Compiled, ancestors, compile_problem
 from .greedy import is_monotone
 from .objective import Objective, evaluate
-from .problem import Problem, bits
+from .problem import Problem, bits, successor_masks
 
 #: time to go from which :func:`widening` loads the compiled beam (numba's start, about 1 s)
 LOAD_FOR_S = 2.5
@@ -94,10 +94,7 @@ class Tables:
         self.base = problem.base
         self.cd = max(cp.cd, 0.0)
         self.ct = max(cp.ct, 0.0)
-        succ = [0] * n
-        for i, m in enumerate(problem.pred_mask):
-            for j in bits(m):
-                succ[j] |= 1 << i
+        succ = successor_masks(problem.pred_mask)
         tb = problem.tool_block_mask
         D = len(problem.direction_names)
         per_dir: list[list[int | None]] = [[None] * n for _ in range(D)]
