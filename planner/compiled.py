@@ -213,7 +213,7 @@ def to_int(w: np.ndarray) -> int:
     return int.from_bytes(np.ascontiguousarray(w, dtype="<u8").tobytes(), "little")
 
 
-def _rows(masks, W: int) -> np.ndarray:
+def word_rows(masks, W: int) -> np.ndarray:
     """(len(masks), W) uint64 words of int masks (one join of their bytes: 8,000 masks of
     8,000 bits in a few milliseconds)."""
     if not len(masks):
@@ -241,7 +241,7 @@ def _blocking(problem: Problem, W: int) -> np.ndarray:
         ms = list(problem.block_mask[a])
         if problem.grasp_block is not None:
             ms = [x | y for x, y in zip(ms, problem.grasp_block[a], strict=True)]
-        block[a] = _rows(ms, W)
+        block[a] = word_rows(ms, W)
     return block
 
 
@@ -261,17 +261,17 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
     """
     n, W = problem.n, nwords(problem.n)
     o = problem.options
-    pred = _rows(problem.pred_mask, W)
+    pred = word_rows(problem.pred_mask, W)
     or_start, _ = _ragged(problem.or_mask or [[] for _ in range(n)])
     or_flat = [g for gs in (problem.or_mask or [[] for _ in range(n)]) for g in gs]
-    or_masks = _rows(or_flat, W) if or_flat else np.zeros((0, W), dtype=np.uint64)
+    or_masks = word_rows(or_flat, W) if or_flat else np.zeros((0, W), dtype=np.uint64)
     use_lia = bool(o.require_liaison and problem.liaison_mask is not None)
     use_sup = bool(o.require_stability and problem.support_mask is not None)
     use_tb = problem.tool_block_mask is not None
     zero = [0] * n
-    liaison = _rows(problem.liaison_mask if use_lia else zero, W)
-    support = _rows(problem.support_mask if use_sup else zero, W)
-    toolblock = _rows(problem.tool_block_mask if use_tb else zero, W)
+    liaison = word_rows(problem.liaison_mask if use_lia else zero, W)
+    support = word_rows(problem.support_mask if use_sup else zero, W)
+    toolblock = word_rows(problem.tool_block_mask if use_tb else zero, W)
     block = _blocking(problem, W)
     allowed_start, allowed_dirs = _ragged(problem.allowed)
     can_start = np.array([problem.can_start(i) for i in range(n)], dtype=np.int64)
@@ -285,7 +285,7 @@ def tables(problem: Problem, cp: Compiled) -> tuple:
     base_lb = np.asarray(cp.base_lb, dtype=np.float64)
     dir_order = np.asarray(cp.dir_order, dtype=np.int64)
     dopt_start, dopt_bit = _ragged([[bit for bit, _ in x] for x in cp.dir_opts])
-    dopt_mask = _rows([m for x in cp.dir_opts for _, m in x], W)
+    dopt_mask = word_rows([m for x in cp.dir_opts for _, m in x], W)
     tool_order = np.asarray(cp.tool_order, dtype=np.int64)
     tool_mask = np.asarray(cp.tool_mask, dtype=np.int64)
     dch_start, dch_parts = _ragged(cp.dir_chains)
@@ -348,10 +348,10 @@ def scorer(fc):
     # FastCost's own (n, n) matrix (no copy); a dummy when the term is off
     sv = np.asarray(fc.sv, dtype=np.float64) if w_stab else np.zeros((1, 1))
     F = (
-        _rows(p.pred_mask, W), or_start,
-        _rows(or_flat, W) if or_flat else np.zeros((0, W), dtype=np.uint64),
-        _rows(p.liaison_mask if use_lia else zero, W), _rows(p.support_mask if use_sup else zero, W),
-        _rows(p.tool_block_mask if use_tb else zero, W), block, allowed_start, allowed_dirs,
+        word_rows(p.pred_mask, W), or_start,
+        word_rows(or_flat, W) if or_flat else np.zeros((0, W), dtype=np.uint64),
+        word_rows(p.liaison_mask if use_lia else zero, W), word_rows(p.support_mask if use_sup else zero, W),
+        word_rows(p.tool_block_mask if use_tb else zero, W), block, allowed_start, allowed_dirs,
         np.array([p.can_start(i) for i in range(n)], dtype=np.int64),
         np.array([use_lia, use_sup, use_tb], dtype=np.int64),
         np.array([sum(1 << a for a in al) for al in p.allowed], dtype=np.int64),

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import compiled
 from .bounds import Compiled, ancestors, compile_problem
 from .greedy import is_monotone
 from .objective import Objective, evaluate
@@ -309,7 +310,7 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
     with ``noise`` adds a uniform jitter of up to that many cost units: other beams), every
     label from each. Returns the cheapest complete plan below ``upper`` (None when none, or out of
     time before one). ``engine``: "python" (this loop), "compiled" (:mod:`._run_kernels`, one
-    call a run; the same states, ties among equal scores perhaps broken otherwise) or "auto"
+    call a run; the same states, selection and plan) or "auto"
     (compiled when the kernels are loaded in this process: a beam never pays numba's start)."""
     t0 = time.perf_counter()
     cp = cp or compile_problem(problem, objective)
@@ -318,8 +319,6 @@ def beam(problem: Problem, objective: Objective, width: int, deadline: float,
     if rate is None:
         rate = upper / n if math.isfinite(upper) else 0.3
     if engine != "python":
-        from . import compiled
-
         R = compiled.run_kernels() if engine == "compiled" or compiled.run_kernels_loaded() else None
         if R is not None:
             return _beam_compiled(problem, objective, width, deadline, cp, tb, upper, rng, rate, noise, R)
@@ -376,7 +375,7 @@ def _beam_compiled(problem: Problem, objective: Objective, width: int, deadline:
     G, NT = CD.shape[0], TM.shape[0]
     cap = max(1, width) * G * NT
     lkeys = np.zeros((1, W + 1), dtype=np.uint64)
-    lkeys[0, :W] = _words(problem.full, W)
+    lkeys[0, :W] = compiled.words(problem.full, W)
     lcost = np.zeros(1)
     ckeys = np.zeros((cap, W + 1), dtype=np.uint64)
     ccost = np.zeros(cap)
@@ -445,8 +444,6 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
     in this process, else Python for :data:`SWITCH_S` (numba's start costs about a second:
     most searches that end sooner never pay it), then, unfinished, the compiled search from
     the start with the plan found as the bound to beat."""
-    from . import compiled
-
     cp = cp or compile_problem(problem, objective)
     tb = tables or Tables(problem, cp)
     if (engine == "compiled" and compiled.run_kernels() is not None) or (engine == "auto" and compiled.run_kernels_loaded()):
@@ -470,10 +467,6 @@ def search(problem: Problem, objective: Objective, deadline: float, cp: Compiled
                       out.states + got.states, got.complete, time.perf_counter() - t0)
 
 
-def _words(mask: int, W: int) -> np.ndarray:
-    return np.array([(mask >> (64 * w)) & 0xFFFFFFFFFFFFFFFF for w in range(W)], dtype=np.uint64)
-
-
 def kernel_tables(tb: Tables) -> tuple:
     """The arrays :func:`._run_kernels.search_run` takes, from the Python tables (built once
     per tables: every beam of a widening and the search use the same)."""
@@ -484,21 +477,20 @@ def kernel_tables(tb: Tables) -> tuple:
 
 def _kernel_arrays(tb: Tables) -> tuple:
     n = tb.n
-    W = max(1, (n + 63) // 64)
-    G = len(tb.groups)
+    W = compiled.nwords(n)
     rows: list[int] = []
     opt_start = [0]
-    for g in range(G):
+    for g in range(len(tb.groups)):
         for i in range(n):
             rows.extend(tb.need[g][i])
             opt_start.append(len(rows))
-    NR = np.array([_words(m, W) for m in rows], dtype=np.uint64).reshape(len(rows), W)
-    CD = np.array([_words(m, W) for m in tb.cand_dir], dtype=np.uint64).reshape(G, W)
-    TM = np.array([_words(m, W) for m in tb.tools], dtype=np.uint64).reshape(len(tb.tools), W)
+    NR = compiled.word_rows(rows, W)
+    CD = compiled.word_rows(tb.cand_dir, W)
+    TM = compiled.word_rows(tb.tools, W)
     HD = (np.array(tb.ever_dir, dtype=np.int64), np.array(tb.dir_order, dtype=np.int64),
           np.array(tb.tool_mask, dtype=np.int64), np.array(tb.tool_order, dtype=np.int64),
           np.array(tb.group_dirs, dtype=np.int64))
-    DEP = np.array([_words(m, W) for m in tb.dep], dtype=np.uint64).reshape(n, W)
+    DEP = compiled.word_rows(tb.dep, W)
     return (NR, np.array(opt_start, dtype=np.int64), CD, TM, DEP, np.array(tb.can_start, dtype=np.bool_),
             -1 if tb.base is None else int(tb.base), n, HD, float(tb.cd), float(tb.ct), W)
 
@@ -506,8 +498,6 @@ def _kernel_arrays(tb: Tables) -> tuple:
 def _search_compiled(problem: Problem, tb: Tables, deadline: float, upper: float,
                      incumbent: list[int] | None, max_states: int, R=None) -> RunOutcome:
     if R is None:
-        from . import compiled
-
         R = compiled.run_kernels()
     t0 = time.perf_counter()
     NR, opt_start, CD, TM, DEP, can_start, base, n, HD, cd, ct, W = kernel_tables(tb)
@@ -520,7 +510,7 @@ def _search_compiled(problem: Problem, tb: Tables, deadline: float, upper: float
     # the heap (f, cost, minus the push counter, unused, state index): _kernels' heap order
     H = (np.zeros(cap), np.zeros(cap), np.zeros(cap, dtype=np.int64), np.zeros(cap, dtype=np.int64),
          np.zeros(cap, dtype=np.int64))
-    full = _words(problem.full, W)
+    full = compiled.words(problem.full, W)
     keys[0, :W] = full
     R.rehash(slots, keys, 1)
     h0 = R.h(*HD, cd, ct, TM.shape[0], full, -1, -1)
@@ -669,8 +659,6 @@ def widening(problem: Problem, objective: Objective, deadline: float, cp: Compil
     w, widest = first, 0
     engine = "auto"
     if deadline - time.perf_counter() >= LOAD_FOR_S:
-        from . import compiled
-
         engine = "compiled" if compiled.run_kernels() is not None else "python"
     bound = upper
     while w <= most:
